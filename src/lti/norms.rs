@@ -17,12 +17,15 @@
 //! consecutive ω's and takes the largest as the new γ_lb. It stops when H(γ)
 //! has no imaginary eigenvalue or no midpoint exceeds γ: then the norm lies
 //! in [γ_lb, (1 + 2·tol)·γ_lb] (tol = 1e-10). Convergence is quadratic
-//! \[BB90\]. Finally a golden-section search on the crossing interval that
-//! held the last improvement (σ̄ > γ there, so it brackets the peak) brings
-//! γ_lb to the peak's rounding level. The value returned is attained
+//! \[BB90\]. Finally Brent's one-dimensional maximization (\[Bre73\]) on
+//! the crossing interval that held the last improvement (σ̄ > γ there, so
+//! it brackets the peak) brings γ_lb to the peak's rounding level. The value returned is attained
 //! (σ̄(G(j·peak_frequency)) = value), so it never exceeds the true norm.
 //!
-//! An eigenvalue counts as imaginary when |Re λ| ≤ 10⁻⁴|λ| + 10³ ε ‖H‖₁.
+//! An eigenvalue counts as imaginary when |Re λ| ≤ 10⁻⁴|λ| + 10³ ε ‖H‖₁;
+//! when that leaves an odd number (crossings come in pairs, since σ̄ < γ at
+//! ω = 0 and ω = ∞), the most nearly imaginary of the others is added as
+//! the missing partner.
 //! The threshold is deliberately generous: a false positive only adds a
 //! midpoint evaluation (midpoints of sub-intervals of a region where σ̄ > γ
 //! stay in that region), while a false negative stops the iteration early.
@@ -52,13 +55,15 @@
 //! - \[BB90\] S. Boyd, V. Balakrishnan, "A regularity result for the singular
 //!   values of a transfer matrix and a quadratically convergent algorithm
 //!   for computing its L∞-norm", Systems & Control Letters 15, 1–7, 1990.
+//! - \[Bre73\] R. P. Brent, *Algorithms for Minimization without
+//!   Derivatives*, Prentice Hall, 1973, ch. 5 (`localmin`).
 //! - \[ZDG96\] §4.3 (H2 norm), §4.4 (H∞ norm).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::dense::{self, max_singular_value_complex, norm1};
-use super::{Domain, FrequencyEvaluator, LtiError, StateSpace, scaling};
+use super::{Complex64, Domain, FrequencyEvaluator, LtiError, StateSpace, scaling};
 
 /// The H∞ norm and a frequency (rad/s) where it is attained; `f64::INFINITY`
 /// for a continuous system whose supremum is approached as ω → ∞ (the norm
@@ -160,6 +165,9 @@ fn hinf_continuous(sys: &StateSpace) -> Result<HinfNorm, LtiError> {
         candidates.push(p.norm());
         candidates.push(p.im.abs());
     }
+    // Conjugate pairs and real poles repeat their frequencies exactly.
+    candidates.sort_by(f64::total_cmp);
+    candidates.dedup();
     for w in candidates {
         let g = gain.at(w)?;
         if g > lower {
@@ -216,7 +224,7 @@ fn hinf_continuous(sys: &StateSpace) -> Result<HinfNorm, LtiError> {
         bracket = Some((peak * (1.0 - 1e-4), peak * (1.0 + 1e-4)));
     }
     if let Some((lo, hi)) = bracket {
-        let (g, w) = golden_section_max(&gain, lo, hi)?;
+        let (g, w) = peak_on_interval(&gain, lo, hi)?;
         if g > lower {
             (lower, peak) = (g, w);
         }
@@ -227,37 +235,89 @@ fn hinf_continuous(sys: &StateSpace) -> Result<HinfNorm, LtiError> {
     })
 }
 
-/// Golden-section search for the maximum of σ̄(G(jω)) on [lo, hi], to a
-/// relative width of 1e-13: the iteration leaves the norm within
-/// 2·tol of the peak, and this brings the attained value to the peak's own
-/// rounding level (σ̄ is flat there, so the value error is second order in
-/// the frequency error).
-fn golden_section_max(gain: &Gain, lo: f64, hi: f64) -> Result<(f64, f64), LtiError> {
-    let ratio = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (lo, hi);
-    let mut x1 = b - ratio * (b - a);
-    let mut x2 = a + ratio * (b - a);
-    let mut f1 = gain.at(x1)?;
-    let mut f2 = gain.at(x2)?;
-    for _ in 0..80 {
-        if b - a <= 1e-13 * b.abs() {
+/// The maximum of σ̄(G(jω)) on [lo, hi] by Brent's method (\[Bre73\]
+/// ch. 5, `localmin` applied to −σ̄: parabolic interpolation through the
+/// three best points, golden-section steps where the parabola is not
+/// trusted) to a frequency accuracy of 10⁻¹²·ω: the iteration leaves the
+/// norm within 2·tol of the peak, and this brings the attained value to
+/// the peak's own rounding level (σ̄ is flat there, so the value error is
+/// second order in the frequency error). Near a smooth peak the parabolic
+/// steps converge superlinearly: a dozen evaluations where golden section
+/// alone needed about fifty.
+fn peak_on_interval(gain: &Gain, lo: f64, hi: f64) -> Result<(f64, f64), LtiError> {
+    const RELATIVE: f64 = 1e-12;
+    const MAX_EVALUATIONS: usize = 100;
+    let golden = 0.5 * (3.0 - 5f64.sqrt());
+    let f = |w: f64| gain.at(w).map(|g| -g);
+    let (mut a, mut b) = (lo.min(hi), lo.max(hi));
+    let mut x = a + golden * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x)?;
+    let (mut fw, mut fv) = (fx, fx);
+    // d: the last step; e: the step before it (Brent's names).
+    let (mut d, mut e) = (0.0_f64, 0.0_f64);
+    for _ in 0..MAX_EVALUATIONS {
+        let middle = 0.5 * (a + b);
+        let tol = RELATIVE * x.abs() + f64::MIN_POSITIVE;
+        let tol2 = 2.0 * tol;
+        if (x - middle).abs() <= tol2 - 0.5 * (b - a) {
             break;
         }
-        if f1 >= f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - ratio * (b - a);
-            f1 = gain.at(x1)?;
+        let mut parabolic = false;
+        if e.abs() > tol {
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            } else {
+                q = -q;
+            }
+            let previous = e;
+            e = d;
+            if p.abs() < (0.5 * q * previous).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = if x < middle { tol } else { -tol };
+                }
+                parabolic = true;
+            }
+        }
+        if !parabolic {
+            e = if x < middle { b - x } else { a - x };
+            d = golden * e;
+        }
+        let u = if d.abs() >= tol {
+            x + d
+        } else if d > 0.0 {
+            x + tol
         } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + ratio * (b - a);
-            f2 = gain.at(x2)?;
+            x - tol
+        };
+        let fu = f(u)?;
+        if fu <= fx {
+            if u < x {
+                b = x;
+            } else {
+                a = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
         }
     }
-    Ok(if f1 >= f2 { (f1, x1) } else { (f2, x2) })
+    Ok((-fx, x))
 }
 
 /// The positive frequencies ω with jω an eigenvalue of H(γ), sorted.
@@ -287,11 +347,27 @@ fn imaginary_axis_crossings(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, Lt
     h.view_mut((n, n), (n, n)).copy_from(&(-a_h.transpose()));
     let (balanced, _) = scaling::balance_square(&h);
     let h_norm = norm1(&balanced);
-    let mut crossings: Vec<f64> = super::eigenvalues(&balanced)?
+    let threshold = |l: &Complex64| 1e-4 * l.norm() + 1e3 * f64::EPSILON * h_norm;
+    let (mut crossings, others): (Vec<Complex64>, Vec<Complex64>) = super::eigenvalues(&balanced)?
         .into_iter()
-        .filter(|l| l.im > 0.0 && l.re.abs() <= 1e-4 * l.norm() + 1e3 * f64::EPSILON * h_norm)
-        .map(|l| l.im)
-        .collect();
+        .filter(|l| l.im > 0.0)
+        .partition(|l| l.re.abs() <= threshold(l));
+    // σ̄ − γ is negative at ω = 0 and ω = ∞ (γ is above both), so the
+    // crossings come in pairs. An odd count means a partner was pushed off
+    // the axis beyond the threshold (near the optimum of an H∞ design the
+    // closed loop is nearly all-pass and H(γ) has clusters of almost
+    // imaginary eigenvalues): the most nearly imaginary of the others
+    // stands in for it, so the interval where σ̄ > γ still gets a midpoint.
+    if crossings.len() % 2 == 1 {
+        let relative_distance = |l: &Complex64| l.re.abs() / l.norm();
+        if let Some(partner) = others
+            .into_iter()
+            .min_by(|x, y| relative_distance(x).total_cmp(&relative_distance(y)))
+        {
+            crossings.push(partner);
+        }
+    }
+    let mut crossings: Vec<f64> = crossings.into_iter().map(|l| l.im).collect();
     crossings.sort_by(f64::total_cmp);
     Ok(crossings)
 }
@@ -334,6 +410,19 @@ mod tests {
         let norm = second_order(0.9, 2.0).hinf_norm().unwrap();
         assert_close(norm.value, 1.0, 1e-12);
         assert_close(norm.peak_frequency, 0.0, 1e-6);
+    }
+
+    /// The final one-dimensional maximization brings the value to the
+    /// peak's rounding level, lightly damped resonances included.
+    #[test]
+    fn resonance_peaks_to_rounding_level() {
+        for zeta in [1e-4, 1e-3, 0.01, 0.1, 0.3, 0.6] {
+            for wn in [0.01, 1.0, 700.0] {
+                let norm = second_order(zeta, wn).hinf_norm().unwrap();
+                let want = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+                assert_close(norm.value, want, 2e-14 * want);
+            }
+        }
     }
 
     /// 1/(s + a) peaks at DC with 1/a; (s + 10)/(s + 1)·0.1 + … high-pass

@@ -29,6 +29,14 @@
 //!    falsi on h(γ) = √ρ(X∞Y∞) − γ (superlinear; a bisection step follows
 //!    two interpolation steps that shrank the bracket by less than half),
 //!    until (γ_feasible − γ_infeasible) ≤ `gamma_tolerance`·γ_feasible.
+//!    The closed-loop norms guide it too: a controller that achieves
+//!    ‖T_zw‖∞ = η proves γ_opt ≤ η, so γ = η(1 + tol/2) is expected
+//!    feasible (a jump); while these jumps contract fast, the central
+//!    controller's η lies within a fraction of a step of γ_opt, and one
+//!    probe 0.9·tol below the upper end closes the bracket. Where a Riccati
+//!    equation's solvability decides the optimum this needs three or four
+//!    tries instead of about fourteen; a jump found infeasible or a probe
+//!    found feasible ends the guidance.
 //!    Every proposal gets every test; every try is reported ([`GammaTry`])
 //!    with the test that decided it.
 //!
@@ -72,6 +80,19 @@ use normalize::NormalizedPlant;
 
 /// The factor between successive γ while the bracket is sought.
 const GROWTH: f64 = 4.0;
+
+/// The contraction of γ − ‖T_zw‖∞ per jump below which the norm-guided
+/// fixed point counts as fast (see the bisection loop).
+const FAST_CONTRACTION: f64 = 0.1;
+
+/// A proposal of the bisection guided by an achieved closed-loop norm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Guided {
+    /// Just below the upper end, expected infeasible (closes the bracket).
+    Probe(f64),
+    /// Just above the smallest achieved norm, expected feasible.
+    Jump(f64),
+}
 
 /// h(γ) = √ρ(X∞Y∞) − γ when the Riccati equations were solved and only the
 /// coupling condition (or nothing) decided.
@@ -198,6 +219,12 @@ pub(crate) fn gamma_iteration(
         gamma *= GROWTH;
     };
     let mut upper_gap = coupling_gap(best.0, &best.1);
+    // The smallest closed-loop norm of a feasible try: a controller
+    // achieves it, so γ_opt ≤ it.
+    let mut achieved = best.1.closed_loop_norm.unwrap_or(f64::INFINITY);
+    let mut guidance = true;
+    let mut fast_fixed_point = false;
+    let mut jumps = 0;
 
     // Shrinking the bracket: bisection in log γ, or the Illinois variant
     // of regula falsi on h(γ) = √ρ(X∞Y∞) − γ when the coupling condition
@@ -222,13 +249,57 @@ pub(crate) fn gamma_iteration(
             }
             _ => None,
         };
-        let mid = interpolated.unwrap_or(if lower > 0.0 {
+        let usual = interpolated.unwrap_or(if lower > 0.0 {
             (lower * upper).sqrt()
         } else {
             upper / GROWTH
         });
+        // A controller's closed-loop norm bounds γ_opt from above, so just
+        // above the smallest achieved norm lies a γ expected feasible: the
+        // jump γ ← ‖T_zw‖∞(1 + tol/2), a fixed-point iteration on the
+        // central controller's norm. The first jump is taken when it lies
+        // below the proposal above (which may be infeasible), later ones
+        // only while the fixed point converges fast (the gap γ − ‖T_zw‖∞
+        // shrinking at least tenfold a jump: then the norm is within a
+        // tenth of a step of γ_opt, and one probe just below the upper end
+        // usually closes the bracket).
+        // Proposals only: every test still decides, and a jump found
+        // infeasible or a probe found feasible ends the guidance.
+        let probe = upper * (1.0 - 0.9 * tol);
+        let jump = achieved * (1.0 + 0.5 * tol);
+        let guided = if !guidance {
+            None
+        } else if fast_fixed_point && upper <= achieved * (1.0 + 2.0 * tol) && probe > lower {
+            Some(Guided::Probe(probe))
+        } else if jump > lower
+            && jump < upper * (1.0 - tol)
+            && ((jumps == 0 && jump < usual) || fast_fixed_point)
+        {
+            Some(Guided::Jump(jump))
+        } else {
+            None
+        };
+        let mid = match guided {
+            Some(Guided::Probe(g) | Guided::Jump(g)) => g,
+            None => usual,
+        };
+        let interpolated = interpolated.filter(|_| guided.is_none());
         let outcome = run(mid, &mut tries);
         let gap = coupling_gap(mid, &outcome);
+        let feasible = outcome.verdict.is_feasible();
+        let norm = outcome.closed_loop_norm.filter(|_| feasible);
+        match (guided, norm) {
+            (Some(Guided::Probe(_)), Some(_)) => guidance = false,
+            (Some(Guided::Jump(_)), Some(norm)) => {
+                jumps += 1;
+                fast_fixed_point = mid - norm <= FAST_CONTRACTION * (upper - achieved);
+            }
+            (Some(Guided::Jump(_)), None) => guidance = false,
+            _ => {}
+        }
+        if let Some(norm) = norm {
+            achieved = achieved.min(norm);
+        }
         if outcome.verdict.is_feasible() {
             if retained == Some(true) {
                 lower_gap = lower_gap.map(|h| 0.5 * h);

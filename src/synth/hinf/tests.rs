@@ -414,14 +414,19 @@ fn skogestad_postlethwaite_after_a_tustin_round_trip() {
 /// unstable pair): the Riccati equations are badly scaled and Z∞ is
 /// ill-conditioned near the optimum, where the closed-loop test decides.
 fn twenty_state_plant() -> GeneralizedPlant {
-    let mut rng = ChaCha8Rng::seed_from_u64(20);
-    let n = 20;
+    spread_pole_plant(20, 20, true)
+}
+
+/// A seeded n-state plant with poles from −10⁻² to −10³ in a random basis
+/// (one unstable pair if asked): the family of [`twenty_state_plant`].
+fn spread_pole_plant(seed: u64, n: usize, unstable_pair: bool) -> GeneralizedPlant {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut modal = DMatrix::zeros(n, n);
     let mut i = 0;
     while i < n {
         let magnitude = 10f64.powf(-2.0 + 5.0 * i as f64 / (n - 1) as f64);
         if i + 1 < n && i % 4 == 0 {
-            let re = if i == 8 {
+            let re = if unstable_pair && i == 8 {
                 0.05 * magnitude
             } else {
                 -0.3 * magnitude
@@ -643,4 +648,104 @@ fn closed_loop_test_rejects_what_the_controller_does_not_achieve() {
         matches!(verdict, Err(GammaVerdict::ClosedLoopUnstable { .. })),
         "{verdict:?}"
     );
+}
+
+/// Tries after the first feasible γ, and what plain bisection in log γ
+/// from the same bracket needs: ⌈log₂(ln(γ_u/γ_l)/ln(1 + tol))⌉.
+fn tries_after_the_bracket(result: &HinfController, tol: f64) -> (usize, usize) {
+    let first_feasible = result.tries.iter().position(|t| t.feasible).unwrap();
+    let upper = result.tries[first_feasible].gamma;
+    let lower = result.tries[..first_feasible]
+        .iter()
+        .map(|t| t.gamma)
+        .fold(result.gamma_infeasible.min(upper / 4.0), f64::max);
+    let bisection = ((upper / lower).ln() / tol.ln_1p()).log2().ceil() as usize;
+    (result.tries.len() - first_feasible - 1, bisection)
+}
+
+/// The norm-guided steps (module docs) keep every promise on plants where
+/// the coupling condition, an X∞/Y∞ equation or the closed-loop test
+/// decides: the result is sound, the smallest feasible γ tried is
+/// returned and the largest infeasible one is the lower end.
+#[test]
+fn norm_guided_bracketing_keeps_the_bracket_ordered() {
+    let options = SynthesisOptions::default();
+    let (g, wp) = sp_models();
+    let plants = [
+        twenty_state_plant(),
+        skogestad_postlethwaite(&g, &wp),
+        first_order(1.0, 0.0),
+        sb10ad_counterexample(),
+        spread_pole_plant(0, 16, false),
+        spread_pole_plant(27, 24, false),
+    ];
+    for p in &plants {
+        let result = hinf_synthesis(p, &options).unwrap();
+        assert_sound(p, &result, 1e-3);
+        let feasible = result.tries.iter().filter(|t| t.feasible).map(|t| t.gamma);
+        assert_eq!(feasible.fold(f64::INFINITY, f64::min), result.gamma);
+        let infeasible = result.tries.iter().filter(|t| !t.feasible).map(|t| t.gamma);
+        assert_eq!(infeasible.fold(0.0, f64::max), result.gamma_infeasible);
+    }
+}
+
+/// Where a Riccati equation's solvability (not the coupling condition)
+/// decides the optimum, the central controller's norm lies far closer to
+/// γ_opt than its γ: jumps to the achieved norm and one probe close the
+/// bracket that plain bisection in log γ needs 14 tries for (the
+/// bisection alone took 14 on this plant).
+#[test]
+fn achieved_norms_close_the_bracket_where_a_riccati_equation_decides() {
+    let p = spread_pole_plant(0, 16, false);
+    let options = SynthesisOptions::default();
+    let result = hinf_synthesis(&p, &options).unwrap();
+    assert_sound(&p, &result, 1e-3);
+    let last_infeasible = result.tries.iter().rev().find(|t| !t.feasible).unwrap();
+    assert!(
+        matches!(
+            last_infeasible.verdict,
+            GammaVerdict::XRiccati { .. } | GammaVerdict::YRiccati { .. }
+        ),
+        "{:?}",
+        last_infeasible.verdict
+    );
+    let (after, bisection) = tries_after_the_bracket(&result, options.gamma_tolerance);
+    assert!(
+        after <= 4 && 3 * after < bisection,
+        "{after} tries after the first feasible γ, bisection {bisection}: {:#?}",
+        result.tries
+    );
+}
+
+/// Regression: near the optimum of the Skogestad–Postlethwaite problem the
+/// closed loop is nearly all-pass (σ̄ flat within 10⁻⁷ from 0.2 to 13
+/// rad/s) and its Hamiltonian at the norm's level showed one imaginary
+/// eigenvalue, its partner 5·10⁻³|λ| off the axis: the norm iteration crept
+/// by 2·tol per step and gave up, and the γ-iteration took a feasible γ for
+/// infeasible. The odd crossing now gets its most nearly imaginary partner.
+#[test]
+fn nearly_all_pass_closed_loop_norm_converges() {
+    let (g, wp) = sp_models();
+    let p = skogestad_postlethwaite(&g, &wp);
+    let options = SynthesisOptions::default();
+    let normalized = NormalizedPlant::new(&p).unwrap();
+    let gamma = 1.373_497_959_679_503_2;
+    let solution = riccati(&normalized, gamma, &options).unwrap();
+    let (k, _) = central_controller(&normalized, &solution, gamma).unwrap();
+    let norm = independent_norm(&p, &k);
+    let closed = p.p.lft_lower(&k).unwrap();
+    let grid: Vec<f64> = (0..2000)
+        .map(|i| 10f64.powf(-1.0 + 2.0 * i as f64 / 1999.0))
+        .collect();
+    let grid_max = closed
+        .freq_response(&grid)
+        .unwrap()
+        .iter()
+        .map(|g| g.clone().svd(false, false).singular_values.max())
+        .fold(0.0, f64::max);
+    assert!(
+        norm >= grid_max * (1.0 - 1e-10),
+        "{norm} below the grid's {grid_max}"
+    );
+    assert!(norm < gamma, "{norm} not below γ = {gamma}");
 }
