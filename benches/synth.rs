@@ -8,12 +8,12 @@
 //! paper's weights.
 
 use divan::{Bencher, black_box};
-use muplc::lti::{Domain, StateSpace, TransferFunction};
+use muplc::lti::{Domain, StateSpace};
 use muplc::synth::mu::{BlockStructure, FullBlock, mu_sweep};
 use muplc::synth::{
     ConstantDScale, GeneralizedPlant, ReductionOptions, SynthesisOptions, WeightsConfig,
-    dk_iteration, dk_iteration_with, frequency_grid, generalized_plant_from_models, hinf_synthesis,
-    reduce_controller,
+    discrete_models_from_json, dk_iteration, dk_iteration_with, frequency_grid,
+    generalized_plant_from_models, hinf_synthesis, reduce_controller,
 };
 use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
@@ -25,27 +25,10 @@ fn main() {
 }
 
 fn spool_reference_plant() -> GeneralizedPlant {
-    let data: serde_json::Value =
-        serde_json::from_str(include_str!("../tests/data/synth/spool_reference.json"))
-            .expect("reference data parse");
-    let ts = data["ts"].as_f64().expect("ts");
-    let tf = |key: &str| {
-        let coefficients = |part: &str| -> Vec<f64> {
-            data[key][part]
-                .as_array()
-                .expect("coefficients")
-                .iter()
-                .map(|v| v.as_f64().expect("number"))
-                .collect()
-        };
-        TransferFunction::new(
-            coefficients("num"),
-            coefficients("den"),
-            Domain::Discrete { ts },
-        )
-        .expect("transfer function")
-    };
-    generalized_plant_from_models(&tf("g"), &tf("w_m"), &WeightsConfig::default(), None)
+    let (g, w_m) =
+        discrete_models_from_json(include_str!("../tests/data/synth/spool_reference.json"))
+            .expect("reference models");
+    generalized_plant_from_models(&g, &w_m, &WeightsConfig::default(), None)
         .expect("generalized plant")
 }
 

@@ -17,43 +17,26 @@
 
 use std::time::Instant;
 
-use anyhow::Context;
 use muplc::antiwindup::{
     AntiWindupController, AntiWindupOptions, EvaluationOptions, EvaluationReport, anti_windup,
     compare_realizations, design_loop, discretize, discretize_plain, evaluate, reduce, verdict,
 };
 use muplc::ident::uncertainty_model;
 use muplc::ident::{IdentError, IdentOptions, identify};
-use muplc::lti::{Domain, TransferFunction};
+use muplc::lti::TransferFunction;
 use muplc::plant::{
     ExperimentConfig, SimulationOptions, SpoolValveParams, identification_experiment,
 };
 use muplc::synth::{
-    ReductionOptions, SynthesisOptions, WeightsConfig, continuous_models, dk_iteration,
-    generalized_plant, reduce_controller,
+    ReductionOptions, SynthesisOptions, WeightsConfig, continuous_models,
+    discrete_models_from_json, dk_iteration, generalized_plant, reduce_controller,
 };
 
 /// G and W_M (discrete) of the reference file.
 fn reference_model() -> anyhow::Result<(TransferFunction, TransferFunction)> {
-    let data: serde_json::Value =
-        serde_json::from_str(include_str!("../tests/data/synth/spool_reference.json"))?;
-    let ts = data["ts"].as_f64().context("ts")?;
-    let tf = |key: &str| -> anyhow::Result<TransferFunction> {
-        let coefficients = |part: &str| -> anyhow::Result<Vec<f64>> {
-            data[key][part]
-                .as_array()
-                .context("coefficient array")?
-                .iter()
-                .map(|v| v.as_f64().context("number"))
-                .collect()
-        };
-        Ok(TransferFunction::new(
-            coefficients("num")?,
-            coefficients("den")?,
-            Domain::Discrete { ts },
-        )?)
-    };
-    Ok((tf("g")?, tf("w_m")?))
+    Ok(discrete_models_from_json(include_str!(
+        "../tests/data/synth/spool_reference.json"
+    ))?)
 }
 
 /// G and W_M from the default identification experiment.

@@ -27,34 +27,15 @@ use muplc::antiwindup::{
     anti_windup, compare_realizations, design_loop, discretize, discretize_plain, evaluate,
     multiply_accumulates, reduce, verdict,
 };
-use muplc::lti::{Domain, TransferFunction};
+use muplc::lti::TransferFunction;
 use muplc::plant::{SimulationOptions, SpoolValveParams};
 use muplc::synth::{
-    ReductionOptions, SynthesisOptions, WeightsConfig, continuous_models, dk_iteration,
-    generalized_plant, reduce_controller,
+    ReductionOptions, SynthesisOptions, WeightsConfig, continuous_models,
+    discrete_models_from_json, dk_iteration, generalized_plant, reduce_controller,
 };
 
 fn reference_model() -> (TransferFunction, TransferFunction) {
-    let data: serde_json::Value =
-        serde_json::from_str(include_str!("data/synth/spool_reference.json")).expect("JSON");
-    let ts = data["ts"].as_f64().expect("ts");
-    let tf = |key: &str| {
-        let coefficients = |part: &str| -> Vec<f64> {
-            data[key][part]
-                .as_array()
-                .expect("array")
-                .iter()
-                .map(|v| v.as_f64().expect("number"))
-                .collect()
-        };
-        TransferFunction::new(
-            coefficients("num"),
-            coefficients("den"),
-            Domain::Discrete { ts },
-        )
-        .expect("valid")
-    };
-    (tf("g"), tf("w_m"))
+    discrete_models_from_json(include_str!("data/synth/spool_reference.json")).expect("models")
 }
 
 #[test]

@@ -543,28 +543,15 @@ pub(crate) mod tests {
 
     /// The reference plant with G multiplied by `gain`.
     fn scaled_reference_plant(gain: f64) -> GeneralizedPlant {
-        let data: serde_json::Value =
-            serde_json::from_str(include_str!("../../tests/data/synth/spool_reference.json"))
-                .unwrap();
-        let ts = data["ts"].as_f64().unwrap();
-        let coefficients = |key: &str, part: &str| -> Vec<f64> {
-            data[key][part]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect()
-        };
-        let g = TransferFunction::new(
-            coefficients("g", "num").iter().map(|c| c * gain).collect(),
-            coefficients("g", "den"),
-            Domain::Discrete { ts },
-        )
+        let (g, w_m) = crate::synth::models::discrete_models_from_json(include_str!(
+            "../../tests/data/synth/spool_reference.json"
+        ))
         .unwrap();
-        let w_m = TransferFunction::new(
-            coefficients("w_m", "num"),
-            coefficients("w_m", "den"),
-            Domain::Discrete { ts },
+        let ts = g.domain.sample_time().unwrap();
+        let g = TransferFunction::new(
+            g.num.iter().map(|c| c * gain).collect(),
+            g.den.clone(),
+            g.domain,
         )
         .unwrap();
         let plant =
@@ -575,9 +562,9 @@ pub(crate) mod tests {
 
     #[test]
     fn reference_w_m_covers_its_bound_and_is_stable_minimum_phase() {
-        let data: serde_json::Value =
-            serde_json::from_str(include_str!("../../tests/data/synth/spool_reference.json"))
-                .unwrap();
+        let text = include_str!("../../tests/data/synth/spool_reference.json");
+        let (_, w_m) = crate::synth::models::discrete_models_from_json(text).unwrap();
+        let data: serde_json::Value = serde_json::from_str(text).unwrap();
         let numbers = |v: &serde_json::Value| -> Vec<f64> {
             v.as_array()
                 .unwrap()
@@ -585,13 +572,6 @@ pub(crate) mod tests {
                 .map(|x| x.as_f64().unwrap())
                 .collect()
         };
-        let ts = data["ts"].as_f64().unwrap();
-        let w_m = TransferFunction::new(
-            numbers(&data["w_m"]["num"]),
-            numbers(&data["w_m"]["den"]),
-            Domain::Discrete { ts },
-        )
-        .unwrap();
         let omegas = numbers(&data["bound"]["omegas"]);
         let bound = numbers(&data["bound"]["values"]);
         for (w, l) in w_m.freq_response(&omegas).iter().zip(&bound) {

@@ -91,6 +91,9 @@ pub enum SynthError {
         got: String,
     },
 
+    #[error("the models document is invalid: {reason}")]
+    InvalidModels { reason: String },
+
     #[error("G and W_M have different sample times ({g} s and {w_m} s)")]
     SampleTimeMismatch { g: f64, w_m: f64 },
 

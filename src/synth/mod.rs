@@ -34,6 +34,7 @@ pub mod dk;
 pub mod error;
 pub mod generalized_plant;
 pub mod hinf;
+pub mod models;
 pub mod options;
 pub mod reduction;
 pub mod weights;
@@ -48,5 +49,6 @@ pub use generalized_plant::{
     continuous_models, generalized_plant, generalized_plant_from_models,
 };
 pub use hinf::{ControlTerm, GammaTry, GammaVerdict, HinfController, ObserverForm, hinf_synthesis};
+pub use models::discrete_models_from_json;
 pub use options::{RationalWeight, ReductionOptions, SynthesisOptions, WeightsConfig};
 pub use reduction::{ReducedController, ReductionStep, reduce_controller};
