@@ -22,6 +22,10 @@
     Order       : 8 states
     Realization : dense state matrix A (full realization)
     Element type: REAL (IEEE 754 32-bit binary floating point)
+    Rounding    : muplc verified this block bit for bit with every operation
+                  rounded to 32 bits (no fused multiply-add, no wider
+                  intermediates); a target that contracts a*b + c or keeps wider
+                  intermediates may differ from that reference in the last bits.
     Code form   : FOR loops over state and coefficient arrays (VAR CONSTANT)
     Cost / call : 89 multiplications (multiply-accumulates), 81 additions,
                   8 state copies, 2 comparisons; 91 stored coefficients.
