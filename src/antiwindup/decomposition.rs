@@ -402,6 +402,32 @@ pub fn candidate_table(
     )
 }
 
+/// The automatic rule (module docs for `auto`): among the admissible
+/// candidates that `eligible` also accepts, the one whose Ā_K has the
+/// smallest largest real eigenvalue part (the first of equals).
+pub(crate) fn choose_automatically(
+    table: &[CandidateM],
+    eligible: impl Fn(&CandidateM) -> bool,
+) -> Result<usize, AntiWindupError> {
+    let mut best: Option<usize> = None;
+    for (i, c) in table.iter().enumerate() {
+        if c.admissible()
+            && eligible(c)
+            && best.is_none_or(|b| c.max_real_eigenvalue < table[b].max_real_eigenvalue)
+        {
+            best = Some(i);
+        }
+    }
+    best.ok_or(AntiWindupError::NoAdmissibleCandidate {
+        candidates: table.len(),
+        stable: table.iter().filter(|c| c.stable).count(),
+        positive: table
+            .iter()
+            .filter(|c| c.criterion_normalized > 0.0)
+            .count(),
+    })
+}
+
 /// The index into `table` that `choice` selects (module docs for `auto`).
 /// A named choice must name existing terms; its Ā_K must be stable (M = 0,
 /// the plain controller, is exempt: it is K itself).
@@ -411,24 +437,7 @@ pub(crate) fn choose(
     available: &[String],
 ) -> Result<usize, AntiWindupError> {
     let index = match choice {
-        MChoice::Auto => {
-            let mut best: Option<usize> = None;
-            for (i, c) in table.iter().enumerate() {
-                if c.admissible()
-                    && best.is_none_or(|b| c.max_real_eigenvalue < table[b].max_real_eigenvalue)
-                {
-                    best = Some(i);
-                }
-            }
-            return best.ok_or(AntiWindupError::NoAdmissibleCandidate {
-                candidates: table.len(),
-                stable: table.iter().filter(|c| c.stable).count(),
-                positive: table
-                    .iter()
-                    .filter(|c| c.criterion_normalized > 0.0)
-                    .count(),
-            });
-        }
+        MChoice::Auto => return choose_automatically(table, |_| true),
         MChoice::None => table.iter().position(|c| c.terms.is_empty()),
         MChoice::Terms(names) => {
             for (i, name) in names.iter().enumerate() {

@@ -29,7 +29,7 @@
 use nalgebra::DMatrix;
 
 use super::AntiWindupError;
-use super::decomposition::{ControlTerm, table_for};
+use super::decomposition::{ControlTerm, choose_automatically, table_for};
 use super::modified::AntiWindupController;
 
 /// The anti-windup controller projected by (left, right) (module docs). An
@@ -103,27 +103,10 @@ fn project(
         Rechoose::Auto => {
             // The automatic rule on the reduced table (the controller that
             // runs), among the subsets admissible at full order too.
-            let admissible_in_full = |name: &str| {
+            choose_automatically(&table, |c| {
                 awc.table
                     .iter()
-                    .any(|full| full.name == name && full.admissible())
-            };
-            let mut best: Option<usize> = None;
-            for (i, c) in table.iter().enumerate() {
-                if c.admissible()
-                    && admissible_in_full(&c.name)
-                    && best.is_none_or(|b| c.max_real_eigenvalue < table[b].max_real_eigenvalue)
-                {
-                    best = Some(i);
-                }
-            }
-            best.ok_or(AntiWindupError::NoAdmissibleCandidate {
-                candidates: table.len(),
-                stable: table.iter().filter(|c| c.stable).count(),
-                positive: table
-                    .iter()
-                    .filter(|c| c.criterion_normalized > 0.0)
-                    .count(),
+                    .any(|full| full.name == c.name && full.admissible())
             })?
         }
     };

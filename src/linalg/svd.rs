@@ -299,6 +299,18 @@ mod tests {
     use super::*;
     use num_complex::Complex64;
 
+    /// Independent truth: the singular values as square roots of the
+    /// eigenvalues of MᵀM, largest first.
+    fn singular_values_from_gram(m: &DMatrix<f64>) -> Vec<f64> {
+        let mut eig: Vec<f64> = (m.transpose() * m)
+            .symmetric_eigenvalues()
+            .iter()
+            .map(|l| l.max(0.0).sqrt())
+            .collect();
+        eig.sort_by(|a, b| b.total_cmp(a));
+        eig
+    }
+
     /// The 24×24 matrix on which nalgebra's SVD with vectors returned
     /// σ₃ = 24.471 (and a reconstruction error of 1.4e-2): U_oᵀU_c of the
     /// random system of `lti::property_tests` with seed 4021986737894785214.
@@ -342,12 +354,7 @@ mod tests {
         }
         assert!(defect(&m, &s.u, &s.singular_values, &s.v_t) <= 64.0 * 24.0 * f64::EPSILON);
         // Independent truth: σ² are the eigenvalues of MᵀM.
-        let mut eig: Vec<f64> = (m.transpose() * &m)
-            .symmetric_eigenvalues()
-            .iter()
-            .map(|l| l.max(0.0).sqrt())
-            .collect();
-        eig.sort_by(|a, b| b.total_cmp(a));
+        let eig = singular_values_from_gram(&m);
         for (got, want) in s.singular_values.iter().zip(&eig).take(12) {
             assert!((got - want).abs() <= 1e-10 * eig[0], "{got} vs {want}");
         }
@@ -437,12 +444,7 @@ mod tests {
             let k = rows.min(cols);
             assert_eq!((s.u.shape(), s.v_t.shape()), ((rows, k), (k, cols)));
             assert!(defect(&m, &s.u, &s.singular_values, &s.v_t) <= 64.0 * 8.0 * f64::EPSILON);
-            let mut eig: Vec<f64> = (m.transpose() * &m)
-                .symmetric_eigenvalues()
-                .iter()
-                .map(|l| l.max(0.0).sqrt())
-                .collect();
-            eig.sort_by(|a, b| b.total_cmp(a));
+            let eig = singular_values_from_gram(&m);
             for (got, want) in s.singular_values.iter().zip(&eig) {
                 assert!((got - want).abs() <= 1e-7 * eig[0], "{got} vs {want}");
             }

@@ -18,12 +18,7 @@ pub(super) fn care_by_sign_function(
     stop: f64,
 ) -> DMatrix<f64> {
     let n = a.nrows();
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-r));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let mut z = h;
+    let mut z = hamiltonian(a, q, r);
     for _ in 0..100 {
         let lu = z.clone().lu();
         let log_det: f64 = lu.u().diagonal().iter().map(|d| d.abs().ln()).sum();
@@ -454,16 +449,20 @@ fn random_lqr(
     (a, b, q, r)
 }
 
-/// The Hamiltonian `[A −R; −Q −Aᵀ]` and the smallest `|Re λ|` of its
-/// eigenvalues.
-fn hamiltonian_axis_distance(a: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> f64 {
+/// The Hamiltonian `[A −R; −Q −Aᵀ]` of `AᵀX + XA − XRX + Q = 0`.
+fn hamiltonian(a: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
     let n = a.nrows();
     let mut h = DMatrix::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
     h.view_mut((0, n), (n, n)).copy_from(&(-r));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    eigenvalues(&h)
+    h
+}
+
+/// The smallest `|Re λ|` of the Hamiltonian's eigenvalues.
+fn hamiltonian_axis_distance(a: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> f64 {
+    eigenvalues(&hamiltonian(a, q, r))
         .expect("eigenvalues")
         .iter()
         .map(|l| l.re.abs())

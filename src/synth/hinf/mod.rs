@@ -300,7 +300,7 @@ pub(crate) fn gamma_iteration(
         if let Some(norm) = norm {
             achieved = achieved.min(norm);
         }
-        if outcome.verdict.is_feasible() {
+        if feasible {
             if retained == Some(true) {
                 lower_gap = lower_gap.map(|h| 0.5 * h);
             }
