@@ -329,6 +329,9 @@ struct Bar {
     started: Instant,
     /// Each stage's name and start, for the time summary.
     stages: Vec<(String, Instant)>,
+    /// When the identification's first Box–Jenkins minimization began, for
+    /// the estimate of the time left.
+    first_fit: Option<Instant>,
 }
 
 impl Bar {
@@ -347,6 +350,7 @@ impl Bar {
             bar,
             started: Instant::now(),
             stages: Vec::new(),
+            first_fit: None,
         }
     }
 
@@ -390,6 +394,33 @@ impl Progress for Bar {
         self.bar.println(format!(
             "  D-K iteration {}/{}: {line}",
             row.index, max_iterations
+        ));
+    }
+
+    fn fit(&mut self, progress: muplc::ident::FitProgress) {
+        let now = Instant::now();
+        let first = *self.first_fit.get_or_insert(now);
+        if progress.done >= progress.total {
+            self.first_fit = None;
+            return;
+        }
+        // The minimizations cost about the same each (same record, same
+        // orders), so the time left is the mean so far times those left.
+        let left = match progress.done {
+            0 => String::new(),
+            done => {
+                let each = now.duration_since(first).as_secs_f64() / done as f64;
+                format!(
+                    ", about {:.0} s left",
+                    each * (progress.total - done) as f64
+                )
+            }
+        };
+        self.bar.set_message(format!(
+            "identification: Box–Jenkins minimization {} of {} (delay nk = {}){left}",
+            progress.done + 1,
+            progress.total,
+            progress.nk
         ));
     }
 }

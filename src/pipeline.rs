@@ -67,6 +67,9 @@ pub trait Progress {
     fn stage(&mut self, name: &str);
     /// One D-K iteration finished.
     fn dk_iteration(&mut self, row: &DkIteration, max_iterations: usize);
+    /// A Box–Jenkins minimization of the identification begins (or, with
+    /// `done == total`, the last one ended).
+    fn fit(&mut self, _progress: ident::FitProgress) {}
 }
 
 /// A [`Progress`] that ignores every event.
@@ -265,7 +268,12 @@ pub fn identify(
     progress: &mut dyn Progress,
 ) -> Result<Identification, Error> {
     progress.stage("identification: ARX search and Box–Jenkins PEM");
-    let model = ident::identify(&data.estimation, &data.validation, &config.identification)?;
+    let model = ident::identify_reporting(
+        &data.estimation,
+        &data.validation,
+        &config.identification,
+        &mut |fit| progress.fit(fit),
+    )?;
     progress.stage("identification: frequency uncertainty and W_M");
     let evidence = ident::ModelEvidence {
         estimation: &data.estimation,

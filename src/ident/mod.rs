@@ -287,6 +287,31 @@ pub fn identify(
     validation: &Dataset,
     options: &IdentOptions,
 ) -> Result<IdentifiedModel, IdentError> {
+    identify_reporting(estimation, validation, options, &mut |_| {})
+}
+
+/// How far [`identify_reporting`] has come: the Box–Jenkins minimizations
+/// (one per candidate delay and start) are what takes time on a long
+/// record; the ARX search before them is one QR factorization.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FitProgress {
+    /// Minimizations finished.
+    pub done: usize,
+    /// Minimizations to run in all.
+    pub total: usize,
+    /// The input delay of the one that starts next (or just finished, when
+    /// `done == total`).
+    pub nk: usize,
+}
+
+/// [`identify`], telling `on_fit` before each Box–Jenkins minimization
+/// and once after the last, so that a caller can show progress.
+pub fn identify_reporting(
+    estimation: &Dataset,
+    validation: &Dataset,
+    options: &IdentOptions,
+    on_fit: &mut dyn FnMut(FitProgress),
+) -> Result<IdentifiedModel, IdentError> {
     options.validate()?;
     preprocess::check(estimation, Role::Estimation)?;
     preprocess::check(validation, Role::Validation)?;
@@ -323,8 +348,22 @@ pub fn identify(
     let mut delay_candidates = Vec::with_capacity(delays.len());
     let mut best: Option<(box_jenkins::PemEstimate, BjStart)> = None;
     let mut first_error = None;
-    for &nk in &delays {
-        match estimate_from_starts(&est.u, &est.y, &bj, nk, options) {
+    let starts = match options.start {
+        StartStrategy::Paper | StartStrategy::Staged => 1,
+        StartStrategy::Best => 2,
+    };
+    let total = delays.len() * starts;
+    for (k, &nk) in delays.iter().enumerate() {
+        let mut started = k * starts;
+        let mut on_start = || {
+            on_fit(FitProgress {
+                done: started,
+                total,
+                nk,
+            });
+            started += 1;
+        };
+        match estimate_from_starts(&est.u, &est.y, &bj, nk, options, &mut on_start) {
             Ok((fit, start)) => {
                 delay_candidates.push(DelayCandidate {
                     nk,
@@ -351,6 +390,13 @@ pub fn identify(
                 first_error.get_or_insert(e);
             }
         }
+    }
+    if let Some(&nk) = delays.last() {
+        on_fit(FitProgress {
+            done: total,
+            total,
+            nk,
+        });
     }
     let (fit, start) = match (best, first_error) {
         (Some(best), _) => best,
@@ -444,10 +490,15 @@ fn estimate_from_starts(
     orders: &BjOrders,
     nk: usize,
     options: &IdentOptions,
+    on_start: &mut dyn FnMut(),
 ) -> Result<(box_jenkins::PemEstimate, BjStart), IdentError> {
     let paper = start::paper_start(u, y, orders, nk)?;
-    let from_paper = || box_jenkins::pem(u, y, &paper.model, &options.pem);
-    let from_staged = || {
+    let from_paper = |on_start: &mut dyn FnMut()| {
+        on_start();
+        box_jenkins::pem(u, y, &paper.model, &options.pem)
+    };
+    let from_staged = |on_start: &mut dyn FnMut()| {
+        on_start();
         start::staged_start(u, y, &paper.model, orders, &options.pem).and_then(|s| {
             let fit = box_jenkins::pem(u, y, &s.model, &options.pem)?;
             Ok((s, fit))
@@ -463,22 +514,22 @@ fn estimate_from_starts(
     };
     let fit = match options.start {
         StartStrategy::Paper => {
-            let fit = from_paper()?;
+            let fit = from_paper(on_start)?;
             record.paper_final_cost = Some(fit.report.final_cost);
             fit
         }
         StartStrategy::Staged => {
-            let (staged, fit) = from_staged()?;
+            let (staged, fit) = from_staged(on_start)?;
             record.staged = Some(staged);
             record.staged_final_cost = Some(fit.report.final_cost);
             record.chosen = StartStrategy::Staged;
             fit
         }
         StartStrategy::Best => {
-            let paper_fit = from_paper()?;
+            let paper_fit = from_paper(on_start)?;
             record.paper_final_cost = Some(paper_fit.report.final_cost);
             // A failed staged start leaves the paper's; it is reported.
-            match from_staged() {
+            match from_staged(on_start) {
                 Ok((staged, fit)) => {
                     record.staged = Some(staged);
                     record.staged_final_cost = Some(fit.report.final_cost);

@@ -400,3 +400,27 @@ fn the_uncertainty_weight_covers_the_bound_on_a_known_system() {
     };
     assert!(uncertainty_model(&m, &evidence, &paper_orders).is_err());
 }
+
+#[test]
+fn progress_counts_every_minimization_of_every_delay_and_start_and_changes_nothing() {
+    let truth = bj_truth();
+    let (est, val) = datasets(&truth, 3000, 0.3, 5);
+    let options = IdentOptions {
+        start: StartStrategy::Best,
+        ..small_options(&truth)
+    };
+    let mut events = Vec::new();
+    let reported = identify_reporting(&est, &val, &options, &mut |p| events.push(p)).unwrap();
+    let tried: Vec<usize> = reported.delay_candidates.iter().map(|c| c.nk).collect();
+    // Two starts (the paper's and the staged one) for each delay tried,
+    // then one closing event.
+    let total = 2 * tried.len();
+    assert_eq!(events.len(), total + 1, "{events:?}");
+    for (k, event) in events.iter().enumerate() {
+        assert_eq!((event.done, event.total), (k, total), "{events:?}");
+    }
+    let delays: Vec<usize> = events[..total].iter().map(|e| e.nk).collect();
+    let expected: Vec<usize> = tried.iter().flat_map(|&nk| [nk, nk]).collect();
+    assert_eq!(delays, expected);
+    assert_eq!(reported, identify(&est, &val, &options).unwrap());
+}

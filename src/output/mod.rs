@@ -35,6 +35,10 @@
 //! - **A lock per output directory** (`.NAME.muplc-lock` beside it, held
 //!   for the whole run with `flock`, removed at the end): a second run on
 //!   the same outputs stops at once with "in use".
+//! - **Single files** ([`write_file`], the `-o` outputs of the stage
+//!   subcommands): a hidden temporary beside the file, renamed over it,
+//!   under the file's lock; the temporaries a killed write left are
+//!   removed by the next write of that file.
 
 mod disk;
 pub mod manifest;
@@ -482,8 +486,46 @@ fn check_paths(
 /// renamed over `path`, the directory fsynced; on failure the temporary is
 /// removed and `path` is as before. For the single-file outputs of the
 /// stage subcommands (model, controller, CSV files).
+///
+/// The write holds the lock of `path` (as a run holds its directories'),
+/// so two runs writing one file serialize (the second exits with "in
+/// use"), and under it removes the temporaries a killed earlier write of
+/// the same file left: only regular files named as muplc names them
+/// (`.NAME.muplc-` and a transaction id), which no live muplc writer can
+/// own while the lock is held. A kill is thus visible only until the next
+/// write of that file, as for the directories.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     write_file_with(&Disk, path, bytes)
+}
+
+/// The temporaries of earlier, killed writes of the file `path`.
+fn stale_temporaries(path: &Path) -> Vec<PathBuf> {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+        return Vec::new();
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let prefix = format!(".{}.muplc-", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut stale: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .filter(|entry| entry.file_type().is_ok_and(|t| t.is_file()))
+        .filter(|entry| {
+            entry
+                .file_name()
+                .to_str()
+                .and_then(|n| n.strip_prefix(&prefix))
+                .is_some_and(transaction::is_id)
+        })
+        .map(|entry| dir.join(entry.file_name()))
+        .collect();
+    stale.sort();
+    stale
 }
 
 pub(crate) fn write_file_with(ops: &dyn Ops, path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
@@ -504,6 +546,14 @@ pub(crate) fn write_file_with(ops: &dyn Ops, path: &Path, bytes: &[u8]) -> Resul
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, "creating", e))?;
+    // The lock file goes beside the file; its path is made absolute
+    // because the lock walks the parents (a bare name's parent is "").
+    let absolute = std::path::absolute(path).map_err(|e| OutputError::io(path, "resolving", e))?;
+    let _lock = Lock::acquire(&absolute)?;
+    for stale in stale_temporaries(path) {
+        // A temporary that cannot be removed is left; the write goes on.
+        let _ = ops.remove_file(&stale);
+    }
     let temporary = sibling(path, &transaction::new_id());
     if let Err(e) = ops.write_new(&temporary, bytes) {
         let _ = ops.remove_file(&temporary);

@@ -387,6 +387,71 @@ fn write_file_replaces_a_file_whole_and_leaves_no_temporary() {
     }
 }
 
+#[test]
+fn a_file_write_removes_what_a_killed_write_of_it_left_and_nothing_else() {
+    let root = tempfile::tempdir().unwrap();
+    let path = root.path().join("model.json");
+    write_file(&path, b"one").unwrap();
+    // What a write killed between its temporary and the rename leaves, and
+    // files that only look alike.
+    let killed = sibling(&path, &transaction::new_id());
+    std::fs::write(&killed, b"half").unwrap();
+    let kept = [
+        root.path().join(".model.json.muplc-notes"),
+        root.path().join(".other.json.muplc-1-2-3"),
+        root.path().join(".model.json.muplc-1-2-3-4"),
+        root.path().join(".model.json.muplc-1-X-3"),
+    ];
+    for k in &kept {
+        std::fs::write(k, b"user").unwrap();
+    }
+    let staging_dir = root.path().join(".model.json.muplc-a-b-c");
+    std::fs::create_dir(&staging_dir).unwrap();
+    write_file(&path, b"two").unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), b"two");
+    assert!(!killed.exists(), "the killed write's temporary is removed");
+    for k in &kept {
+        assert_eq!(std::fs::read(k).unwrap(), b"user", "{}", k.display());
+    }
+    assert!(staging_dir.is_dir(), "a directory is never removed here");
+    assert!(
+        !sibling(&path, "lock").exists(),
+        "the lock is gone after the write"
+    );
+}
+
+#[test]
+fn a_file_being_written_by_another_run_is_in_use() {
+    let root = tempfile::tempdir().unwrap();
+    let path = root.path().join("controller.json");
+    let held = Lock::acquire(&path).unwrap();
+    let e = write_file(&path, b"x").unwrap_err();
+    assert!(matches!(e, OutputError::InUse { .. }), "{e}");
+    assert!(e.is_input_error());
+    assert!(!path.exists());
+    drop(held);
+    write_file(&path, b"x").unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), b"x");
+}
+
+#[test]
+fn a_bare_file_name_is_written_in_the_working_directory() {
+    // The lock of a bare name goes beside it; other tests do not change
+    // the working directory, so a unique name is enough.
+    let name = format!("muplc-bare-{}.json", transaction::new_id());
+    write_file(Path::new(&name), b"ok").unwrap();
+    assert_eq!(std::fs::read(&name).unwrap(), b"ok");
+    std::fs::remove_file(&name).unwrap();
+}
+
+#[test]
+fn transaction_ids_parse_back() {
+    assert!(transaction::is_id(&transaction::new_id()));
+    for bad in ["", "1-2", "1-2-3-4", "1--3", "1-G-3", "lock", "1-2-3 "] {
+        assert!(!transaction::is_id(bad), "{bad:?}");
+    }
+}
+
 // ----- fault injection ---------------------------------------------------
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -26,6 +26,18 @@ pub(crate) fn new_id() -> String {
     )
 }
 
+/// Whether `text` has the form of a [`new_id`] (three lowercase hex
+/// numbers joined by `-`).
+pub(crate) fn is_id(text: &str) -> bool {
+    let parts: Vec<&str> = text.split('-').collect();
+    parts.len() == 3
+        && parts.iter().all(|p| {
+            !p.is_empty()
+                && p.bytes()
+                    .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+        })
+}
+
 /// One member of a committed transaction, as its commit record lists it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
