@@ -404,7 +404,7 @@ impl Progress for Bar {
             self.first_fit = None;
             return;
         }
-        // The minimizations cost about the same each (same record, same
+        // The candidates cost about the same each (same record, same
         // orders), so the time left is the mean so far times those left.
         let left = match progress.done {
             0 => String::new(),
@@ -417,10 +417,8 @@ impl Progress for Bar {
             }
         };
         self.bar.set_message(format!(
-            "identification: Box–Jenkins minimization {} of {} (delay nk = {}){left}",
-            progress.done + 1,
-            progress.total,
-            progress.nk
+            "identification: Box–Jenkins PEM, {} of {} candidate delays done{left}",
+            progress.done, progress.total
         ));
     }
 }

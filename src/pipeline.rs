@@ -67,8 +67,8 @@ pub trait Progress {
     fn stage(&mut self, name: &str);
     /// One D-K iteration finished.
     fn dk_iteration(&mut self, row: &DkIteration, max_iterations: usize);
-    /// A Box–Jenkins minimization of the identification begins (or, with
-    /// `done == total`, the last one ended).
+    /// The identification's Box–Jenkins estimates begin (`done == 0`) or
+    /// one candidate delay's estimate ended.
     fn fit(&mut self, _progress: ident::FitProgress) {}
 }
 
@@ -88,24 +88,36 @@ pub fn simulated_experiment(config: &Config) -> Result<ExperimentData, Error> {
     let compensation = config.actuator.resolve(true, || {
         plant::measured_deadband(&config.plant, &config.simulation)
     })?;
-    let (estimation, validation) = plant::identification_experiment(
-        &config.plant,
-        &config.simulation,
-        &config.experiment,
-        &compensation,
-    )?;
-    let uncertainty_records = plant::uncertainty_experiment(
-        &config.plant,
-        &config.simulation,
-        &config.experiment,
-        &compensation,
-    )?
-    .into_iter()
-    .map(|record| ident::CoverageRecord {
-        label: format!("amplitude × {}", record.relative_amplitude),
-        data: record.data,
-    })
-    .collect();
+    // The records are simulated on fresh valves with their own seeds, so
+    // the two experiments run side by side with the same results.
+    let (identification, uncertainty) = std::thread::scope(|scope| {
+        let uncertainty = scope.spawn(|| {
+            plant::uncertainty_experiment(
+                &config.plant,
+                &config.simulation,
+                &config.experiment,
+                &compensation,
+            )
+        });
+        let identification = plant::identification_experiment(
+            &config.plant,
+            &config.simulation,
+            &config.experiment,
+            &compensation,
+        );
+        let uncertainty = uncertainty
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (identification, uncertainty)
+    });
+    let (estimation, validation) = identification?;
+    let uncertainty_records = uncertainty?
+        .into_iter()
+        .map(|record| ident::CoverageRecord {
+            label: format!("amplitude × {}", record.relative_amplitude),
+            data: record.data,
+        })
+        .collect();
     Ok(ExperimentData {
         estimation,
         validation,

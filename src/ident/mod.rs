@@ -290,22 +290,22 @@ pub fn identify(
     identify_reporting(estimation, validation, options, &mut |_| {})
 }
 
-/// How far [`identify_reporting`] has come: the Box–Jenkins minimizations
-/// (one per candidate delay and start) are what takes time on a long
-/// record; the ARX search before them is one QR factorization.
+/// How far [`identify_reporting`] has come: the Box–Jenkins estimates of
+/// the candidate delays (each from one or two starts) are what takes time
+/// on a long record; the ARX search before them is one QR factorization.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FitProgress {
-    /// Minimizations finished.
+    /// Candidate delays estimated so far.
     pub done: usize,
-    /// Minimizations to run in all.
+    /// Candidate delays in all.
     pub total: usize,
-    /// The input delay of the one that starts next (or just finished, when
-    /// `done == total`).
+    /// The delay just estimated (the first candidate when `done == 0`).
     pub nk: usize,
 }
 
-/// [`identify`], telling `on_fit` before each Box–Jenkins minimization
-/// and once after the last, so that a caller can show progress.
+/// [`identify`], telling `on_fit` when the Box–Jenkins estimates begin
+/// (`done == 0`) and as each candidate delay's ends, so that a caller can
+/// show progress.
 pub fn identify_reporting(
     estimation: &Dataset,
     validation: &Dataset,
@@ -345,25 +345,12 @@ pub fn identify_reporting(
             (lowest..=nk + bj.delay_search_width).collect()
         }
     };
+    let fits = estimate_delays(&est.u, &est.y, &bj, &delays, options, on_fit);
     let mut delay_candidates = Vec::with_capacity(delays.len());
     let mut best: Option<(box_jenkins::PemEstimate, BjStart)> = None;
     let mut first_error = None;
-    let starts = match options.start {
-        StartStrategy::Paper | StartStrategy::Staged => 1,
-        StartStrategy::Best => 2,
-    };
-    let total = delays.len() * starts;
-    for (k, &nk) in delays.iter().enumerate() {
-        let mut started = k * starts;
-        let mut on_start = || {
-            on_fit(FitProgress {
-                done: started,
-                total,
-                nk,
-            });
-            started += 1;
-        };
-        match estimate_from_starts(&est.u, &est.y, &bj, nk, options, &mut on_start) {
+    for (&nk, fit) in delays.iter().zip(fits) {
+        match fit {
             Ok((fit, start)) => {
                 delay_candidates.push(DelayCandidate {
                     nk,
@@ -390,13 +377,6 @@ pub fn identify_reporting(
                 first_error.get_or_insert(e);
             }
         }
-    }
-    if let Some(&nk) = delays.last() {
-        on_fit(FitProgress {
-            done: total,
-            total,
-            nk,
-        });
     }
     let (fit, start) = match (best, first_error) {
         (Some(best), _) => best,
@@ -482,6 +462,76 @@ pub fn identify_reporting(
     Ok(identified)
 }
 
+/// The Box–Jenkins estimate of every candidate delay, in the order of
+/// `delays`. The candidates are independent minimizations on the same
+/// record, so they run on up to as many threads as the machine has cores;
+/// each result depends only on its delay, so the outcome does not depend
+/// on the thread count. `on_fit` hears, on the caller's thread, of each
+/// candidate as it ends (in the order they end).
+fn estimate_delays(
+    u: &[f64],
+    y: &[f64],
+    orders: &BjOrders,
+    delays: &[usize],
+    options: &IdentOptions,
+    on_fit: &mut dyn FnMut(FitProgress),
+) -> Vec<Result<(box_jenkins::PemEstimate, BjStart), IdentError>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let total = delays.len();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(total)
+        .max(1);
+    let next = AtomicUsize::new(0);
+    let mut results: Vec<Option<_>> = (0..total).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let (send, receive) = std::sync::mpsc::channel();
+        for _ in 0..threads {
+            let send = send.clone();
+            let next = &next;
+            scope.spawn(move || {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&nk) = delays.get(k) else { break };
+                    let fit = estimate_from_starts(u, y, orders, nk, options);
+                    if send.send((k, fit)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(send);
+        on_fit(FitProgress {
+            done: 0,
+            total,
+            nk: delays.first().copied().unwrap_or(0),
+        });
+        for (done, (k, fit)) in receive.iter().enumerate() {
+            results[k] = Some(fit);
+            on_fit(FitProgress {
+                done: done + 1,
+                total,
+                nk: delays[k],
+            });
+        }
+    });
+    results
+        .into_iter()
+        .zip(delays)
+        .map(|(fit, &nk)| {
+            // A worker that panicked (a defect) left its slot empty; the
+            // scope has re-raised the panic before this point, so this is
+            // unreachable, but an error is the safe answer.
+            fit.unwrap_or_else(|| {
+                Err(IdentError::BadOption {
+                    name: "bj.nk",
+                    reason: format!("the minimization for nk = {nk} did not finish"),
+                })
+            })
+        })
+        .collect()
+}
+
 /// Runs the Box–Jenkins search from the starts that `options.start` asks
 /// for and keeps the lowest final cost ([`start`] module doc).
 fn estimate_from_starts(
@@ -490,15 +540,10 @@ fn estimate_from_starts(
     orders: &BjOrders,
     nk: usize,
     options: &IdentOptions,
-    on_start: &mut dyn FnMut(),
 ) -> Result<(box_jenkins::PemEstimate, BjStart), IdentError> {
     let paper = start::paper_start(u, y, orders, nk)?;
-    let from_paper = |on_start: &mut dyn FnMut()| {
-        on_start();
-        box_jenkins::pem(u, y, &paper.model, &options.pem)
-    };
-    let from_staged = |on_start: &mut dyn FnMut()| {
-        on_start();
+    let from_paper = || box_jenkins::pem(u, y, &paper.model, &options.pem);
+    let from_staged = || {
         start::staged_start(u, y, &paper.model, orders, &options.pem).and_then(|s| {
             let fit = box_jenkins::pem(u, y, &s.model, &options.pem)?;
             Ok((s, fit))
@@ -514,22 +559,22 @@ fn estimate_from_starts(
     };
     let fit = match options.start {
         StartStrategy::Paper => {
-            let fit = from_paper(on_start)?;
+            let fit = from_paper()?;
             record.paper_final_cost = Some(fit.report.final_cost);
             fit
         }
         StartStrategy::Staged => {
-            let (staged, fit) = from_staged(on_start)?;
+            let (staged, fit) = from_staged()?;
             record.staged = Some(staged);
             record.staged_final_cost = Some(fit.report.final_cost);
             record.chosen = StartStrategy::Staged;
             fit
         }
         StartStrategy::Best => {
-            let paper_fit = from_paper(on_start)?;
+            let paper_fit = from_paper()?;
             record.paper_final_cost = Some(paper_fit.report.final_cost);
             // A failed staged start leaves the paper's; it is reported.
-            match from_staged(on_start) {
+            match from_staged() {
                 Ok((staged, fit)) => {
                     record.staged = Some(staged);
                     record.staged_final_cost = Some(fit.report.final_cost);

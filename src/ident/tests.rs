@@ -402,7 +402,7 @@ fn the_uncertainty_weight_covers_the_bound_on_a_known_system() {
 }
 
 #[test]
-fn progress_counts_every_minimization_of_every_delay_and_start_and_changes_nothing() {
+fn progress_counts_every_delay_candidate_and_changes_nothing() {
     let truth = bj_truth();
     let (est, val) = datasets(&truth, 3000, 0.3, 5);
     let options = IdentOptions {
@@ -412,15 +412,13 @@ fn progress_counts_every_minimization_of_every_delay_and_start_and_changes_nothi
     let mut events = Vec::new();
     let reported = identify_reporting(&est, &val, &options, &mut |p| events.push(p)).unwrap();
     let tried: Vec<usize> = reported.delay_candidates.iter().map(|c| c.nk).collect();
-    // Two starts (the paper's and the staged one) for each delay tried,
-    // then one closing event.
-    let total = 2 * tried.len();
-    assert_eq!(events.len(), total + 1, "{events:?}");
+    // One opening event, then one as each candidate ends.
+    assert_eq!(events.len(), tried.len() + 1, "{events:?}");
     for (k, event) in events.iter().enumerate() {
-        assert_eq!((event.done, event.total), (k, total), "{events:?}");
+        assert_eq!((event.done, event.total), (k, tried.len()), "{events:?}");
     }
-    let delays: Vec<usize> = events[..total].iter().map(|e| e.nk).collect();
-    let expected: Vec<usize> = tried.iter().flat_map(|&nk| [nk, nk]).collect();
-    assert_eq!(delays, expected);
+    let mut finished: Vec<usize> = events[1..].iter().map(|e| e.nk).collect();
+    finished.sort_unstable();
+    assert_eq!(finished, tried, "each candidate ends once");
     assert_eq!(reported, identify(&est, &val, &options).unwrap());
 }
