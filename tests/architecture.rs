@@ -60,9 +60,6 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
 /// - the crate root: `config` takes `VerificationOptions` from `pipeline`
 ///   and calls `limits::check`, which reads the `Config` (being moved on
 ///   another branch);
-/// - `lti`: `statespace` converts to and from `transfer_function`,
-///   evaluates through `frequency` and reduces through `minimal`, all of
-///   which take a `StateSpace`;
 /// - `synth`: `generalized_plant` uses the dense kernels of `hinf::dense`,
 ///   and `hinf` takes a `GeneralizedPlant`.
 const KNOWN_CIRCLES: &[(&str, &[&str])] = &[
@@ -72,17 +69,6 @@ const KNOWN_CIRCLES: &[(&str, &[&str])] = &[
     // spreads (`sample` → `options`); to be split by moving the validation
     // of the ends to the module root.
     ("robustness", &["options", "sample"]),
-    (
-        "lti",
-        &[
-            "frequency",
-            "minimal",
-            "polynomial",
-            "scaling",
-            "statespace",
-            "transfer_function",
-        ],
-    ),
     ("synth", &["generalized_plant", "hinf"]),
 ];
 

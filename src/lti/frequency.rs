@@ -25,6 +25,7 @@
 
 use nalgebra::DMatrix;
 
+use super::dense;
 use super::{Complex64, Domain, LtiError, StateSpace};
 
 /// A system prepared for repeated evaluation: its Hessenberg form and the
@@ -226,6 +227,58 @@ impl Workspace {
             mat: vec![Complex64::new(0.0, 0.0); n * n],
             rhs: vec![Complex64::new(0.0, 0.0); n * m],
         }
+    }
+}
+
+/// Evaluation of G from the state space: at one point, on a frequency
+/// grid, at DC.
+impl StateSpace {
+    /// G at λ = 0 (continuous) or z = 1 (discrete):
+    /// D − C A⁻¹ B, or D + C (I − A)⁻¹ B. If that matrix is singular the gain
+    /// is evaluated on a minimal realization (an uncontrollable or
+    /// unobservable integrator does not make the gain infinite); if the pole
+    /// persists there, the gain is infinite and an error says so.
+    pub fn dc_gain(&self) -> Result<DMatrix<f64>, LtiError> {
+        self.validate()?;
+        if let Some(gain) = self.dc_gain_direct() {
+            return Ok(gain);
+        }
+        let minimal = self.minimal_realization(super::minimal::DEFAULT_TOLERANCE)?;
+        minimal.dc_gain_direct().ok_or(match self.domain {
+            Domain::Continuous => LtiError::InfiniteDcGain {
+                matrix: "A",
+                pole: "s = 0",
+            },
+            Domain::Discrete { .. } => LtiError::InfiniteDcGain {
+                matrix: "I − A",
+                pole: "z = 1",
+            },
+        })
+    }
+
+    fn dc_gain_direct(&self) -> Option<DMatrix<f64>> {
+        let n = self.order();
+        let (m, sign) = match self.domain {
+            // G(0) = D + C (0 − A)⁻¹ B
+            Domain::Continuous => (-&self.a, 1.0),
+            // G(1) = D + C (I − A)⁻¹ B
+            Domain::Discrete { .. } => (DMatrix::identity(n, n) - &self.a, 1.0),
+        };
+        let x = dense::solve_well_conditioned(&m, &self.b).ok()?;
+        Some(&self.d + sign * &self.c * x)
+    }
+
+    /// G(λ) = D + C (λI − A)⁻¹ B at one complex point; an error if λ is a
+    /// pole (λI − A singular to working precision).
+    pub fn eval(&self, x: Complex64) -> Result<DMatrix<Complex64>, LtiError> {
+        FrequencyEvaluator::new(self)?.eval(x)
+    }
+
+    /// Frequency response at the frequencies `omegas` (rad/s): G(jω) or
+    /// G(e^{jωTs}). One Hessenberg reduction, then one Hessenberg solve per
+    /// frequency \[Laub81\].
+    pub fn freq_response(&self, omegas: &[f64]) -> Result<Vec<DMatrix<Complex64>>, LtiError> {
+        FrequencyEvaluator::new(self)?.freq_response(omegas)
     }
 }
 

@@ -9,12 +9,39 @@
 //! high frequencies neither overflow nor lose the leading terms. Poles and
 //! zeros are companion-matrix eigenvalues after exact balancing.
 //!
+//! # Conversions to and from state space
+//! - Transfer function → state space: the controllable companion form
+//!   (\[ZDG96\] ch. 3)
+//!
+//!   ```text
+//!   A = [−a₁ −a₂ … −aₙ]   B = e₁   C = [b₁ − d a₁, …, bₙ − d aₙ]   D = d
+//!       [ 1   0  …  0 ]
+//!       [      ⋱      ]
+//!   ```
+//!
+//!   (monic denominator, d = b₀ the direct term), followed by the exact
+//!   power-of-two balancing of [`scaling`](super::scaling). The companion form
+//!   maps the coefficients with no rounding beyond the normalisation by the
+//!   leading denominator coefficient, and the balancing (also exact) brings
+//!   the entries of A, B and C to comparable magnitudes, which is what later
+//!   Schur, Lyapunov and frequency-response computations need for accuracy
+//!   when time constants span 40 s to 1 ms.
+//! - State space → transfer function (SISO): the poles are the eigenvalues of
+//!   A and the zeros are the invariant zeros (see [`zeros`](super::zeros)), so
+//!   that num(λ)/den(λ) = det[λI − A, −B; C, D] / det(λI − A) exactly; the
+//!   gain is fixed by one evaluation of G at a point away from poles and
+//!   zeros. No characteristic-polynomial recursion (Faddeev–LeVerrier) is
+//!   used: it is numerically unstable beyond a few states.
+//!
 //! # References
-//! - \[ZDG96\] ch. 3; \[GVL13\] §7.5.7 (balancing before eigenvalues).
+//! - \[ZDG96\] ch. 3 (realizations, poles and zeros); \[GVL13\] §7.5.7
+//!   (balancing before eigenvalues).
+//! - \[EV82\] (invariant zeros).
 
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use super::{Complex64, Domain, LtiError, polynomial};
+use super::{Complex64, Domain, FrequencyEvaluator, LtiError, StateSpace, polynomial};
 
 /// A SISO transfer function num(λ)/den(λ), coefficients in descending powers
 /// of λ = s (continuous) or z (discrete).
@@ -273,6 +300,88 @@ fn taylor_shift_at_one(p: &[f64]) -> Vec<f64> {
         out.push(work[len - 1]);
     }
     out
+}
+
+/// The realizations between the two forms (module docs).
+impl StateSpace {
+    /// A controllable-companion realization of a proper SISO transfer
+    /// function, balanced exactly by powers of two (module docs).
+    pub fn from_transfer_function(tf: &TransferFunction) -> Result<Self, LtiError> {
+        let tf = TransferFunction::new(tf.num.clone(), tf.den.clone(), tf.domain)?;
+        if !tf.is_proper() {
+            return Err(LtiError::Improper {
+                num_degree: polynomial::degree(&tf.num),
+                den_degree: polynomial::degree(&tf.den),
+            });
+        }
+        let n = polynomial::degree(&tf.den);
+        let lead = tf.den[0];
+        let den: Vec<f64> = tf.den.iter().map(|&c| c / lead).collect();
+        let mut num = vec![0.0; n + 1 - tf.num.len()];
+        num.extend(tf.num.iter().map(|&c| c / lead));
+        let direct = num[0];
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, 1);
+        let mut c = DMatrix::zeros(1, n);
+        for j in 0..n {
+            a[(0, j)] = -den[j + 1];
+            c[(0, j)] = num[j + 1] - direct * den[j + 1];
+        }
+        for i in 1..n {
+            a[(i, i - 1)] = 1.0;
+        }
+        if n > 0 {
+            b[(0, 0)] = 1.0;
+        }
+        let companion = StateSpace::new(a, b, c, DMatrix::from_element(1, 1, direct), tf.domain)?;
+        Ok(companion.state_scaling().0)
+    }
+
+    /// The SISO transfer function from poles (eigenvalues of A), invariant
+    /// zeros and one gain evaluation (module docs). The result is not
+    /// cancelled: uncontrollable or unobservable modes appear as equal pole
+    /// and zero pairs; call [`minimal_realization`](Self::minimal_realization)
+    /// first to remove them.
+    pub fn to_transfer_function(&self) -> Result<TransferFunction, LtiError> {
+        self.require_siso("to_transfer_function")?;
+        self.validate()?;
+        let poles = self.poles()?;
+        let den = polynomial::from_roots(&poles);
+        let zeros = match self.invariant_zeros_siso()? {
+            Some(zeros) => zeros,
+            // G ≡ 0: every Markov parameter and D vanish.
+            None => return TransferFunction::new(vec![0.0], den, self.domain),
+        };
+        let monic_num = polynomial::from_roots(&zeros);
+        // Gain from G(x₀) = k · num(x₀)/den(x₀) at a point far from poles and
+        // zeros, on a circle of radius beyond all of them (or 1 if there are
+        // none), at the angle that maximises the distance to the nearest
+        // root.
+        let radius = poles
+            .iter()
+            .chain(&zeros)
+            .map(|r| r.norm())
+            .fold(1.0, f64::max)
+            * 1.5;
+        let candidate = (0..16)
+            .map(|k| Complex64::from_polar(radius, 0.3 + k as f64 * std::f64::consts::PI / 16.0))
+            .max_by(|x, y| {
+                let dist = |p: &Complex64| {
+                    poles
+                        .iter()
+                        .chain(&zeros)
+                        .map(|r| (r - p).norm())
+                        .fold(f64::INFINITY, f64::min)
+                };
+                dist(x).total_cmp(&dist(y))
+            })
+            .unwrap_or(Complex64::new(radius, 0.0));
+        let evaluator = FrequencyEvaluator::new(self)?;
+        let g = evaluator.eval(candidate)?[(0, 0)];
+        let k = g / polynomial::eval_ratio(&monic_num, &den, candidate);
+        let num = polynomial::scale(&monic_num, k.re);
+        TransferFunction::new(num, den, self.domain)
+    }
 }
 
 #[cfg(test)]
