@@ -59,9 +59,7 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
 /// be broken (issue 18):
 /// - the crate root: `config` takes `VerificationOptions` from `pipeline`
 ///   and calls `limits::check`, which reads the `Config` (being moved on
-///   another branch);
-/// - `synth`: `generalized_plant` uses the dense kernels of `hinf::dense`,
-///   and `hinf` takes a `GeneralizedPlant`.
+///   another branch).
 const KNOWN_CIRCLES: &[(&str, &[&str])] = &[
     ("", &["config", "error", "limits", "pipeline", "robustness"]),
     // The `[robustness]` spreads are validated by drawing the valve at both
@@ -69,7 +67,6 @@ const KNOWN_CIRCLES: &[(&str, &[&str])] = &[
     // spreads (`sample` → `options`); to be split by moving the validation
     // of the ends to the module root.
     ("robustness", &["options", "sample"]),
-    ("synth", &["generalized_plant", "hinf"]),
 ];
 
 /// One source file, its code blanked as the module docs say.

@@ -111,10 +111,10 @@ use serde::{Deserialize, Serialize};
 
 use num_complex::Complex64;
 
+use super::dense;
 use super::dscale::{DScaleFit, fit_dscale};
 use super::error::{self, SynthError};
 use super::generalized_plant::{DcFloorOutcome, GeneralizedPlant, LowFrequencyLimit};
-use super::hinf::dense;
 use super::hinf::{HinfController, gamma_iteration};
 use super::mu::{MuSweep, log_spaced_grid, mu_sweep};
 use super::options::SynthesisOptions;

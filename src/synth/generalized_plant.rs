@@ -72,8 +72,8 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
+use super::dense::{self, hcat, vcat};
 use super::error::{self, Assumption, SynthError};
-use super::hinf::dense::{self, hcat, vcat};
 use super::mu::{BlockStructure, FullBlock};
 use super::options::WeightsConfig;
 use super::weights::weight_state_space;

@@ -32,6 +32,7 @@
 pub mod dscale;
 pub mod mu;
 
+pub(crate) mod dense;
 pub mod dk;
 pub mod error;
 pub mod generalized_plant;

@@ -69,10 +69,10 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::dense::{self, hcat, vcat};
 use super::normalize::NormalizedPlant;
 use crate::linalg::{CareOptions, care_with_options};
 use crate::lti::{Domain, LtiError, StateSpace};
+use crate::synth::dense::{self, hcat, vcat};
 use crate::synth::generalized_plant::GeneralizedPlant;
 use crate::synth::options::SynthesisOptions;
 

@@ -60,7 +60,6 @@
 //! - SLICOT SB10AD, SB10FD, SB10PD, SB10QD, SB10RD (documentation).
 //! - \[paper\] Kralev, Mitov, Slavov 2021, eqs. (14)–(21).
 
-pub(crate) mod dense;
 pub mod gamma;
 pub(crate) mod normalize;
 

@@ -29,7 +29,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::dense::{self, hcat};
+use crate::synth::dense::{self, hcat};
 use crate::synth::error::SynthError;
 use crate::synth::generalized_plant::GeneralizedPlant;
 
@@ -183,7 +183,7 @@ impl NormalizedPlant {
     pub fn feedthrough_bound(&self) -> Result<f64, SynthError> {
         let [d1111, d1112, d1121, _] = self.d11_blocks();
         let rows = hcat(&[&d1111, &d1112]);
-        let cols = super::dense::vcat(&[&d1111, &d1121]);
+        let cols = dense::vcat(&[&d1111, &d1121]);
         Ok(dense::max_singular_value("[D1111 D1112]", &rows)?
             .max(dense::max_singular_value("[D1111; D1121]", &cols)?))
     }

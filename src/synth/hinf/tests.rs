@@ -8,11 +8,11 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use super::dense::{hcat, vcat};
 use super::gamma::{central_controller, closed_loop_test, riccati, try_gamma};
 use super::normalize::NormalizedPlant;
 use super::*;
 use crate::lti::{Domain, StateSpace, TransferFunction};
+use crate::synth::dense::{hcat, vcat};
 use crate::synth::mu::{BlockStructure, FullBlock};
 
 /// P = [A B1 B2; C1 D11 D12; C2 D21 D22] as a generalized plant whose
