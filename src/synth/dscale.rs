@@ -18,6 +18,12 @@
 //! D̂ = D E, E = diag(e_i) and |ln e_i| ≤ τ,
 //! σ̄(D̂ M D̂⁻¹) = σ̄(E (D M D⁻¹) E⁻¹) ≤ e^{2τ} σ̄(D M D⁻¹).
 //!
+//! The D-K iteration takes its fits through [`DScaleFitter`]:
+//! [`RationalDScale`] (the default, [`fit_dscale`] realized as a cascade of
+//! first- and second-order biproper sections, accurate when the poles and
+//! zeros span decades) or [`ConstantDScale`] (order 0, the constant-D
+//! iteration).
+//!
 //! # References
 //! - \[BDGPS\] G. Balas, J. Doyle, K. Glover, A. Packard, R. Smith, *μ-Analysis
 //!   and Synthesis Toolbox*, MathWorks (`musynfit`, `fitmag`).
@@ -29,7 +35,10 @@ use serde::{Deserialize, Serialize};
 use crate::lti::magnitude_fit::{
     MAX_MAGNITUDE_FIT_ORDER, MagnitudeFitError, MagnitudeFitOptions, fit_minimum_phase_magnitude,
 };
-use crate::lti::{Complex64, TransferFunction};
+use nalgebra::DMatrix;
+
+use super::error::{self, SynthError};
+use crate::lti::{Complex64, Domain, StateSpace, TransferFunction};
 
 /// A D-scaling fitted by a rational function.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -134,6 +143,140 @@ pub fn fit_dscale_weighted(
         points,
         required: 1,
     }))
+}
+
+/// Fits a stable, minimum-phase, biproper d(s) to magnitudes d(ω_k) > 0.
+pub trait DScaleFitter {
+    /// `omegas` (rad/s, increasing), `magnitudes` (positive), order at most
+    /// `max_order`; a continuous SISO state-space model.
+    fn fit(
+        &self,
+        omegas: &[f64],
+        magnitudes: &[f64],
+        max_order: usize,
+    ) -> Result<StateSpace, SynthError>;
+}
+
+/// Order-0 D-scalings: the constant that minimizes Σ (ln d − ln d(ω_k))²,
+/// the geometric mean of d(ω_k). Trivially stable, minimum phase and
+/// biproper; the D-K iteration with it is the constant-D iteration.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ConstantDScale;
+
+impl DScaleFitter for ConstantDScale {
+    fn fit(
+        &self,
+        _omegas: &[f64],
+        magnitudes: &[f64],
+        _max_order: usize,
+    ) -> Result<StateSpace, SynthError> {
+        if magnitudes.is_empty() {
+            return Err(SynthError::DkFailed {
+                reason: "no D-scaling magnitudes to fit".to_string(),
+            });
+        }
+        if let Some(&bad) = magnitudes.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+            return Err(SynthError::InvalidOption {
+                key: "D-scaling magnitude",
+                value: bad,
+                requirement: "finite and positive",
+            });
+        }
+        let mean = (magnitudes.iter().map(|v| v.ln()).sum::<f64>() / magnitudes.len() as f64).exp();
+        StateSpace::static_gain(DMatrix::from_element(1, 1, mean), Domain::Continuous)
+            .map_err(error::lti("constant D-scaling"))
+    }
+}
+
+/// The default fitter: [`fit_dscale`] (lowest order up to `max_order`
+/// whose largest log error is at most `tolerance`), realized as a cascade
+/// of first- and second-order biproper sections built from its poles and
+/// zeros (accurate when they span decades, unlike a companion form).
+#[derive(Debug, Clone, Copy)]
+pub struct RationalDScale {
+    /// Largest accepted |ln|d̂(jω)| − ln d(ω)|; the fit then raises
+    /// σ̄(D M D⁻¹) by at most e^{2·tolerance} ([`super::dscale`]).
+    pub tolerance: f64,
+}
+
+impl DScaleFitter for RationalDScale {
+    fn fit(
+        &self,
+        omegas: &[f64],
+        magnitudes: &[f64],
+        max_order: usize,
+    ) -> Result<StateSpace, SynthError> {
+        let fit = fit_dscale(omegas, magnitudes, max_order, self.tolerance).map_err(|e| {
+            SynthError::DkFailed {
+                reason: format!("D-scale fit: {e}"),
+            }
+        })?;
+        dscale_state_space(&fit)
+    }
+}
+
+/// Monic real factors of a set of conjugate-closed roots: [1, −r] for a
+/// real root, [1, −2 Re z, |z|²] for each pair.
+fn real_factors(roots: &[Complex64]) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let scale = roots.iter().map(|r| r.norm()).fold(0.0, f64::max);
+    let tol = 1e3 * f64::EPSILON * scale.max(f64::MIN_POSITIVE);
+    let mut quadratics = Vec::new();
+    let mut linears = Vec::new();
+    for r in roots {
+        if r.im.abs() <= tol {
+            linears.push(vec![1.0, -r.re]);
+        } else if r.im > 0.0 {
+            quadratics.push(vec![1.0, -2.0 * r.re, r.norm_sqr()]);
+        }
+    }
+    (quadratics, linears)
+}
+
+/// Two linear factors into one quadratic.
+fn merge_linears(linears: &mut Vec<Vec<f64>>, quadratics: &mut Vec<Vec<f64>>) {
+    if let (Some(a), Some(b)) = (linears.pop(), linears.pop()) {
+        quadratics.push(vec![1.0, a[1] + b[1], a[1] * b[1]]);
+    }
+}
+
+/// d(s) = gain·Π(s − z)/Π(s − p) as a cascade of biproper sections.
+pub(crate) fn dscale_state_space(fit: &DScaleFit) -> Result<StateSpace, SynthError> {
+    let bad = |e| error::lti("D-scale realization")(e);
+    if fit.zeros.len() != fit.poles.len() {
+        return Err(SynthError::DkFailed {
+            reason: format!(
+                "a D-scale must be biproper, but the fit has {} zeros and {} poles",
+                fit.zeros.len(),
+                fit.poles.len()
+            ),
+        });
+    }
+    let (mut num_q, mut num_l) = real_factors(&fit.zeros);
+    let (mut den_q, mut den_l) = real_factors(&fit.poles);
+    while num_q.len() < den_q.len() && num_l.len() >= 2 {
+        merge_linears(&mut num_l, &mut num_q);
+    }
+    while den_q.len() < num_q.len() && den_l.len() >= 2 {
+        merge_linears(&mut den_l, &mut den_q);
+    }
+    if num_q.len() != den_q.len() || num_l.len() != den_l.len() {
+        return Err(SynthError::DkFailed {
+            reason: "the D-scale's zeros and poles are not conjugate-closed".to_string(),
+        });
+    }
+    let mut sections = num_q
+        .into_iter()
+        .zip(den_q)
+        .chain(num_l.into_iter().zip(den_l));
+    let mut d = StateSpace::static_gain(DMatrix::from_element(1, 1, fit.gain), Domain::Continuous)
+        .map_err(bad)?;
+    for (num, den) in sections.by_ref() {
+        let section = TransferFunction::new(num, den, Domain::Continuous)
+            .and_then(|tf| StateSpace::from_transfer_function(&tf))
+            .map_err(bad)?;
+        d = d.series(&section).map_err(bad)?;
+    }
+    Ok(d)
 }
 
 #[cfg(test)]
