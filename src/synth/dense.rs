@@ -5,25 +5,18 @@
 use nalgebra::{DMatrix, SVD, SymmetricEigen};
 use num_complex::Complex64;
 
+use crate::linalg::Svd;
 use crate::synth::error::SynthError;
 
 fn iteration_cap(rows: usize, cols: usize) -> usize {
     100 * (rows.max(cols) + 10)
 }
 
-/// The full SVD (U, σ descending, Vᵀ) of a real matrix.
-pub(crate) fn svd_full(
-    what: &'static str,
-    m: &DMatrix<f64>,
-) -> Result<SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, SynthError> {
-    // The checked SVD of `linalg` (nalgebra's own can return wrong
-    // singular values with vectors), in nalgebra's container.
-    let checked = crate::linalg::svd(m).map_err(crate::synth::error::linalg(what))?;
-    Ok(SVD {
-        u: Some(checked.u),
-        v_t: Some(checked.v_t),
-        singular_values: checked.singular_values,
-    })
+/// The full SVD (U, σ descending, Vᵀ) of a real matrix: the checked SVD
+/// of `linalg` (nalgebra's own can return wrong singular values with
+/// vectors), whose vectors are always there.
+pub(crate) fn svd_full(what: &'static str, m: &DMatrix<f64>) -> Result<Svd<f64>, SynthError> {
+    crate::linalg::svd(m).map_err(crate::synth::error::linalg(what))
 }
 
 /// The singular values (in no stated order) of nalgebra's values-only SVD,

@@ -220,12 +220,7 @@ impl GeneralizedPlant {
             });
         }
         // [x; u] = −R(0)⁻¹ [B1; D21] w by the SVD (R = U Σ Vᵀ).
-        let (u, v_t) = (svd.u.as_ref(), svd.v_t.as_ref());
-        let (Some(u), Some(v_t)) = (u, v_t) else {
-            return Err(SynthError::DkFailed {
-                reason: "the SVD of the Rosenbrock matrix returned no vectors".to_string(),
-            });
-        };
+        let (u, v_t) = (&svd.u, &svd.v_t);
         let mut projected = u.transpose() * &rhs;
         for (i, s) in sigma.iter().enumerate() {
             projected.row_mut(i).scale_mut(1.0 / s);

@@ -91,18 +91,7 @@ impl NormalizedPlant {
         let (d11, d12, d21, d22) = (scaled.d11(), scaled.d12(), scaled.d21(), scaled.d22());
 
         let svd12 = dense::svd_full("D12", &d12)?;
-        let u1 = svd12.u.clone().ok_or(SynthError::NoConvergence {
-            algorithm: "SVD",
-            what: "D12",
-            rows: p1,
-            cols: m2,
-        })?;
-        let v12t = svd12.v_t.clone().ok_or(SynthError::NoConvergence {
-            algorithm: "SVD",
-            what: "D12",
-            rows: p1,
-            cols: m2,
-        })?;
+        let (u1, v12t) = (svd12.u, svd12.v_t);
         let r12: Vec<f64> = svd12.singular_values.iter().copied().collect();
         let q12 = hcat(&[&orthogonal_complement(&u1), &u1]);
         let sigma12_inv =
@@ -110,22 +99,8 @@ impl NormalizedPlant {
         let t_u = v12t.transpose() * sigma12_inv;
 
         let svd21 = dense::svd_full("D21", &d21)?;
-        let u21 = svd21.u.clone().ok_or(SynthError::NoConvergence {
-            algorithm: "SVD",
-            what: "D21",
-            rows: p2,
-            cols: m1,
-        })?;
-        let v1 = svd21
-            .v_t
-            .clone()
-            .ok_or(SynthError::NoConvergence {
-                algorithm: "SVD",
-                what: "D21",
-                rows: p2,
-                cols: m1,
-            })?
-            .transpose();
+        let u21 = svd21.u;
+        let v1 = svd21.v_t.transpose();
         let r21: Vec<f64> = svd21.singular_values.iter().copied().collect();
         let q21 = hcat(&[&orthogonal_complement(&v1), &v1]);
         let sigma21_inv =
