@@ -392,11 +392,9 @@ fn relocate_poles(
         for k in 0..k_count {
             poles.basis(samples.lambda[k], &mut phi);
             let w = samples.row_weight[k];
-            let f = samples.target[k];
-            m[(k, 0)] = w / f;
+            residue_columns(&mut m, k, w, samples.target[k], &phi);
             m[(k, order + 1)] = -w;
             for j in 0..order {
-                m[(k, 1 + j)] = w * phi[j] / f;
                 m[(k, order + 2 + j)] = -w * phi[j];
             }
             constraint[0] += w;
@@ -422,10 +420,8 @@ fn relocate_poles(
             for k in 0..k_count {
                 poles.basis(samples.lambda[k], &mut phi);
                 let w = samples.row_weight[k];
-                let f = samples.target[k];
-                m[(k, 0)] = w / f;
+                residue_columns(&mut m, k, w, samples.target[k], &phi);
                 for j in 0..order {
-                    m[(k, 1 + j)] = w * phi[j] / f;
                     m[(k, order + 1 + j)] = -w * phi[j];
                 }
                 rhs[k] = w;
@@ -495,6 +491,16 @@ fn admissible_poles(roots: &[Complex64], slowest: f64) -> Poles {
 }
 
 /// With the poles fixed, the RMS relative error
+/// Row `k` of R(λ_k)/f_k in the unknowns [c₀, c_1..c_n] of R = c₀ + Σ c_j φ_j,
+/// weighted by `w`: the first n + 1 columns of every least-squares system
+/// here (\[Gus06\]).
+fn residue_columns(m: &mut DMatrix<f64>, k: usize, w: f64, f: f64, phi: &[f64]) {
+    m[(k, 0)] = w / f;
+    for (j, p) in phi.iter().enumerate() {
+        m[(k, 1 + j)] = w * p / f;
+    }
+}
+
 /// √(Σ w_k (R(λ_k)/f_k − 1)² / Σ w_k) of the best R = c₀ + Σ c_j φ_j.
 fn residue_fit_error(samples: &Samples, poles: &Poles) -> Result<f64, MagnitudeFitError> {
     let order = poles.order();
@@ -505,11 +511,7 @@ fn residue_fit_error(samples: &Samples, poles: &Poles) -> Result<f64, MagnitudeF
     for k in 0..k_count {
         poles.basis(samples.lambda[k], &mut phi);
         let w = samples.row_weight[k];
-        let f = samples.target[k];
-        m[(k, 0)] = w / f;
-        for j in 0..order {
-            m[(k, 1 + j)] = w * phi[j] / f;
-        }
+        residue_columns(&mut m, k, w, samples.target[k], &phi);
         rhs[k] = w;
     }
     let x = least_squares(m.clone(), rhs.clone(), "residues")?;
