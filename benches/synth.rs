@@ -5,11 +5,21 @@
 //! (issue 13), with the DC floor, the loop's |S| and |T| per iteration and
 //! the stopping and choice rules.
 //!
-//! The default example is the reference spool G and W_M of
-//! `tests/data/synth/spool_reference.json` (see its `source`) with the
-//! paper's weights; `dk_iteration_default_run` uses the uncertain model of
-//! the default run, `tests/data/synth/spool_default_run.json`, on which
-//! iteration 2 lands on the DC floor.
+//! `dk_iteration_default_run` is the issue-13 figure: the whole D-K
+//! iteration on the generalized plant of today's default run, built from
+//! `tests/data/synth/default_run_models.json` (G and W_M as
+//! `pipeline::identify` returns them for `Config::default()`) with the
+//! default weights; `tests/synth_default_models.rs` fails when that file
+//! is not what the default chain identifies today, or when this way of
+//! building the plant differs from `pipeline::synthesize`'s, and
+//! regenerates it (`MUPLC_UPDATE_SYNTH_DATA=1`).
+//!
+//! The `*_spool_reference` / `*_default_example` benches use the older
+//! reference spool G and W_M of `tests/data/synth/spool_reference.json`
+//! (see its `source`) that the synthesis unit tests share;
+//! `dk_iteration_dc_floor_case` the uncertain model of an earlier default
+//! run, `tests/data/synth/spool_default_run.json`, on which iteration 2
+//! lands on the DC floor.
 
 use divan::{Bencher, black_box};
 use muplc::lti::{Domain, StateSpace};
@@ -125,8 +135,20 @@ fn dk_iteration_default_example(bencher: Bencher) {
     bencher.bench(|| black_box(dk_iteration(&plant, &options, &mut |_| {}).expect("D-K")));
 }
 
+/// The whole D-K iteration of today's default run (module docs).
 #[divan::bench(sample_count = 10)]
 fn dk_iteration_default_run(bencher: Bencher) {
+    let (g, w_m) =
+        discrete_models_from_json(include_str!("../tests/data/synth/default_run_models.json"))
+            .expect("default-run models");
+    let plant = generalized_plant_from_models(&g, &w_m, &WeightsConfig::default(), None)
+        .expect("generalized plant");
+    let options = SynthesisOptions::default();
+    bencher.bench(|| black_box(dk_iteration(&plant, &options, &mut |_| {}).expect("D-K")));
+}
+
+#[divan::bench(sample_count = 10)]
+fn dk_iteration_dc_floor_case(bencher: Bencher) {
     let (g, w_m) =
         discrete_models_from_json(include_str!("../tests/data/synth/spool_default_run.json"))
             .expect("default-run models");

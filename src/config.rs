@@ -492,6 +492,7 @@ impl Config {
         }
         self.codegen
             .validate()
+            .and_then(|()| self.codegen.prefilter.check_sample_time(ts))
             .map_err(|e| invalid("codegen", e.to_string()))?;
         self.verification
             .validate(valve.then_some(ts))

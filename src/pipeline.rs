@@ -375,15 +375,25 @@ pub fn anti_windup(
         options,
     )?;
     let plain = antiwindup::discretize_plain(&reduced.plain()?, ts, options)?;
+    // The block's reference prefilter, in f64, in front of both
+    // controllers of the closed-loop tests.
+    let mut prefilter = config
+        .codegen
+        .prefilter
+        .discretize(ts)?
+        .map(codegen::IdealPrefilter::new);
     let (evaluation, after_step) = if config.evaluates_on_valve() {
         progress.stage("anti-windup: closed-loop tests on the embedded valve");
-        let evaluation = antiwindup::evaluate(
+        let evaluation = antiwindup::evaluation::evaluate_prefiltered(
             &config.plant,
             &config.simulation,
             &plain,
             &discrete,
             &config.evaluation,
             &data.compensation,
+            prefilter
+                .as_mut()
+                .map(|p| p as &mut dyn antiwindup::evaluation::ReferenceFilter),
         )?;
         (
             evaluation,
@@ -399,13 +409,16 @@ pub fn anti_windup(
             ts,
             config.evaluation.random_reference.seed,
         )?;
-        let evaluation = antiwindup::evaluate_on_model(
+        let evaluation = antiwindup::evaluation::evaluate_on_model_prefiltered(
             &uncertain.g,
             &uncertain.w_m,
             &plain,
             &discrete,
             &plan,
             config.evaluation.model.uncertainty_samples,
+            prefilter
+                .as_mut()
+                .map(|p| p as &mut dyn antiwindup::evaluation::ReferenceFilter),
         )?;
         (evaluation, plan.duration - plan.step_time)
     };

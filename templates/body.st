@@ -4,6 +4,9 @@ CASE ssMethodType OF
         {{ zero_states|indent(8) }}
         e_prev := {{ zero }};
         pending := FALSE;
+{%- if prefilter %}
+        r_f := {{ zero }};
+{%- endif %}
         u := {{ zero }};
         u_limited := LIMIT({{ u_min }}, {{ zero }}, {{ u_max }});
         {{ valve|indent(8) }}

@@ -1,4 +1,7 @@
-e := r - y;
+{% if !prefilter_start.is_empty() -%}
+{{ prefilter_start }}
+{% endif -%}
+e := {{ reference }} - y;
 {% if !inverse.is_empty() -%}
 {{ inverse }}
 {% endif -%}
@@ -20,4 +23,5 @@ ELSE
     u := {{ zero }};
 END_IF;
 u_limited := LIMIT({{ u_min }}, u, {{ u_max }});
-{{ valve }}
+{{ valve }}{% if !prefilter_update.is_empty() %}
+{{ prefilter_update }}{% endif %}

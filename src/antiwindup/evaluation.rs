@@ -18,6 +18,11 @@
 //!
 //! Every run's trace (t, r, y, u, u_sat) is kept for plots.
 //!
+//! With a reference prefilter (the generated block's, `[codegen.prefilter]`)
+//! both controllers see the filtered reference through a
+//! [`ReferenceFilter`], restarted with every run; the traces, the step
+//! figures and the tracking errors stay those of the commanded r.
+//!
 //! # Realizations in f32
 //! [`compare_realizations`] puts a controller in each realization and
 //! replays the recorded (`r[k]`, `y[k]`, `u_sat[k−1]`) of the traces through
@@ -411,19 +416,49 @@ impl EvaluationReport {
     }
 }
 
+/// A filter on the reference in front of the controller (a two-degree-of-
+/// freedom loop): the generated block's prefilter in f64
+/// (`codegen::IdealPrefilter`). It sees r only, never y or u.
+pub trait ReferenceFilter {
+    /// The power-up state: the next call is the first of a run.
+    fn reset(&mut self);
+    /// The reference the controller sees at this call, from r\[k\].
+    fn filter(&mut self, r: f64) -> f64;
+}
+
+/// A controller behind a reference filter.
+struct Prefiltered<'a> {
+    filter: &'a mut dyn ReferenceFilter,
+    runner: ControllerRunner<f64>,
+}
+
+impl Controller for Prefiltered<'_> {
+    fn reset(&mut self) {
+        self.filter.reset();
+        self.runner.reset();
+    }
+
+    fn step(&mut self, r: f64, y: f64, u_applied_previous: f64) -> f64 {
+        let r_f = self.filter.filter(r);
+        self.runner.step(r_f, y, u_applied_previous)
+    }
+}
+
 fn closed_loop(
     valve: &mut dyn crate::plant::Plant,
     controller: &DiscreteController,
     reference: &[f64],
+    prefilter: Option<&mut (dyn ReferenceFilter + 'static)>,
 ) -> Result<ClosedLoopLog, AntiWindupError> {
     let mut runner = ControllerRunner::<f64>::new(controller)?;
-    Ok(run_closed_loop(
-        valve,
-        &mut runner,
-        reference,
-        controller.u_min,
-        controller.u_max,
-    )?)
+    let (u_min, u_max) = (controller.u_min, controller.u_max);
+    Ok(match prefilter {
+        None => run_closed_loop(valve, &mut runner, reference, u_min, u_max)?,
+        Some(filter) => {
+            let mut block = Prefiltered { filter, runner };
+            run_closed_loop(valve, &mut block, reference, u_min, u_max)?
+        }
+    })
 }
 
 /// Both controllers must run at the plant's sample time.
@@ -454,6 +489,7 @@ fn step_tests(
     step_time: f64,
     duration: f64,
     unit: &str,
+    mut prefilter: Option<&mut (dyn ReferenceFilter + 'static)>,
 ) -> Result<Vec<StepComparison>, AntiWindupError> {
     let ts = plant.sample_time();
     let mut steps = Vec::with_capacity(amplitudes.len());
@@ -461,7 +497,7 @@ fn step_tests(
         let reference = step_reference(amplitude, step_time, duration, ts)?;
         let mut runs = Vec::with_capacity(2);
         for (name, k) in controllers {
-            let log = closed_loop(plant, k, &reference)?;
+            let log = closed_loop(plant, k, &reference, prefilter.as_deref_mut())?;
             let metrics = step_metrics(&log, amplitude, step_time)?;
             let trace = Trace::new(format!("{name}, step {amplitude}{unit}"), log);
             runs.push(StepRun {
@@ -494,10 +530,11 @@ fn random_tests(
     plant: &mut dyn crate::plant::Plant,
     controllers: [(&str, &DiscreteController); 2],
     reference: &[f64],
+    mut prefilter: Option<&mut (dyn ReferenceFilter + 'static)>,
 ) -> Result<(RandomRun, RandomRun), AntiWindupError> {
     let mut random_runs = Vec::with_capacity(2);
     for (name, k) in controllers {
-        let log = closed_loop(plant, k, reference)?;
+        let log = closed_loop(plant, k, reference, prefilter.as_deref_mut())?;
         let trace = Trace::new(format!("{name}, random reference"), log);
         let errors: Vec<f64> = trace.r.iter().zip(&trace.y).map(|(r, y)| r - y).collect();
         let rms_error = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
@@ -524,6 +561,19 @@ pub fn evaluate(
     options: &EvaluationOptions,
     compensation: &crate::actuator::DeadbandCompensation,
 ) -> Result<EvaluationReport, AntiWindupError> {
+    evaluate_prefiltered(plant, sim, plain, modified, options, compensation, None)
+}
+
+/// [`evaluate`] with both controllers behind `prefilter` (module docs).
+pub fn evaluate_prefiltered(
+    plant: &SpoolValveParams,
+    sim: &SimulationOptions,
+    plain: &DiscreteController,
+    modified: &DiscreteController,
+    options: &EvaluationOptions,
+    compensation: &crate::actuator::DeadbandCompensation,
+    mut prefilter: Option<&mut (dyn ReferenceFilter + 'static)>,
+) -> Result<EvaluationReport, AntiWindupError> {
     options.validate()?;
     check_controllers(plain, modified, sim.ts)?;
     let mut raw_valve = SpoolValve::new(plant.clone(), sim.clone())?;
@@ -536,6 +586,7 @@ pub fn evaluate(
         options.step_time,
         options.duration,
         " mm",
+        prefilter.as_deref_mut(),
     )?;
     let random = &options.random_reference;
     let reference = band_limited_random_reference(
@@ -545,7 +596,8 @@ pub fn evaluate(
         sim.ts,
         random.seed,
     )?;
-    let (random_plain, random_anti_windup) = random_tests(&mut valve, controllers, &reference)?;
+    let (random_plain, random_anti_windup) =
+        random_tests(&mut valve, controllers, &reference, prefilter)?;
     Ok(EvaluationReport {
         plant: TestPlant::EmbeddedValve,
         steps,
@@ -565,6 +617,19 @@ pub fn evaluate_on_model(
     plan: &ModelTestPlan,
     perturbed: bool,
 ) -> Result<EvaluationReport, AntiWindupError> {
+    evaluate_on_model_prefiltered(g, w_m, plain, modified, plan, perturbed, None)
+}
+
+/// [`evaluate_on_model`] with both controllers behind `prefilter`.
+pub fn evaluate_on_model_prefiltered(
+    g: &TransferFunction,
+    w_m: &TransferFunction,
+    plain: &DiscreteController,
+    modified: &DiscreteController,
+    plan: &ModelTestPlan,
+    perturbed: bool,
+    mut prefilter: Option<&mut (dyn ReferenceFilter + 'static)>,
+) -> Result<EvaluationReport, AntiWindupError> {
     let mut nominal = ModelPlant::new(g)?;
     check_controllers(plain, modified, nominal.sample_time())?;
     let controllers = [("plain", plain), ("anti-windup", modified)];
@@ -575,6 +640,7 @@ pub fn evaluate_on_model(
         plan.step_time,
         plan.duration,
         "",
+        prefilter.as_deref_mut(),
     )?;
     let reference = band_limited_random_reference(
         plan.random_amplitude,
@@ -583,7 +649,8 @@ pub fn evaluate_on_model(
         nominal.sample_time(),
         plan.random_seed,
     )?;
-    let (random_plain, random_anti_windup) = random_tests(&mut nominal, controllers, &reference)?;
+    let (random_plain, random_anti_windup) =
+        random_tests(&mut nominal, controllers, &reference, prefilter.as_deref_mut())?;
     let mut runs = Vec::new();
     if perturbed {
         for (delta, label) in [(-1.0, "G(1 − W_M), δ = −1"), (1.0, "G(1 + W_M), δ = +1")] {
@@ -595,6 +662,7 @@ pub fn evaluate_on_model(
                 plan.step_time,
                 plan.duration,
                 "",
+                prefilter.as_deref_mut(),
             )?
             .into_iter()
             .map(|s| PerturbedStep {

@@ -254,6 +254,8 @@ pub(crate) const GENERATED_NAMES: &[&str] = &[
     "x_next",
     "e",
     "e_prev",
+    "r_f",
+    "r_f_next",
     "acc",
     "v",
     "pending",
@@ -278,6 +280,7 @@ pub(crate) const GENERATED_NAMES: &[&str] = &[
     "COMP_INV_GAIN",
     "COMP_INV_SLOPE",
     "COMP_EDGE",
+    "PF_GAIN",
 ];
 
 /// Indexed scalar names of the unrolled code: `x_3`, `A_2_5`, … (the base

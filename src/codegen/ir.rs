@@ -14,13 +14,21 @@
 //! x[k+1] = A x\[k\] + B_e e\[k\] + B_s u_sat\[k\], u\[k\] = C x\[k\] + D e\[k\]:
 //!
 //! ```text
-//! e            := r − y
+//! r_f          := r      if a prefilter is on and the call starts it
+//! e            := r − y                      (r_f − y with a prefilter)
 //! x_next[i]    := Σ_{j ∈ cols(i)} A[i,j]·x[j] + B_e[i]·e_prev + B_s[i]·u_sat   (i = 1..n)
 //! x[i]         := x_next[i]                                                  (i = 1..n)
 //! u            := Σ_j C[j]·x[j] + D·e
 //! u_limited    := LIMIT(u_min, u, u_max)
 //! u_valve      := comp(u_limited)                 (u_limited when comp is off)
+//! r_f_next     := r_f + g·(r − r_f)              (with a prefilter, then
+//! r_f          := r if r_f_next = r_f, else r_f_next)
 //! ```
+//!
+//! The prefilter (\[`super::prefilter`\]) starts at r (r_f := r) on the
+//! first call after power-up, a disable or an initialize (no update
+//! pending), on a reset and while disabled; its gain g is stored rounded
+//! like every other coefficient.
 //!
 //! With a dead-band compensation (\[`super::PlantInterface`\]) the input
 //! u_sat is the valve command, and every use of u_sat above reads
@@ -56,6 +64,7 @@ use serde::Serialize;
 use super::literals::round_to_element;
 use super::options::{CodegenOptions, ElementType, ResetMode};
 use super::plant_interface::PlantInterface;
+use super::prefilter::DiscretePrefilter;
 use super::{CodegenError, CostPerCall};
 use crate::actuator::{CompensationConstants, DeadbandCompensation};
 use crate::antiwindup::{DiscreteController, StateStructure};
@@ -111,6 +120,15 @@ pub enum StateLayout {
     Modal { real_modes: usize, pairs: usize },
 }
 
+/// The reference prefilter as the code stores it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StoredPrefilter {
+    /// The f64 design: τ, Ts, the pole a and the gain g = 1 − a.
+    pub design: DiscretePrefilter,
+    /// g rounded to the element type (the constant `PF_GAIN`).
+    pub gain: f64,
+}
+
 /// The controller code as data (see the module documentation).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControllerIr {
@@ -141,6 +159,8 @@ pub struct ControllerIr {
     compensation: Option<CompensationConstants<f64>>,
     /// u₀ rounded to the element type; `None` without an operating point.
     u_offset: Option<f64>,
+    /// The reference prefilter; `None` when it is off.
+    prefilter: Option<StoredPrefilter>,
 }
 
 impl ControllerIr {
@@ -206,6 +226,14 @@ impl ControllerIr {
             None
         };
 
+        let prefilter = match options.prefilter.discretize(controller.ts)? {
+            Some(design) => Some(StoredPrefilter {
+                design,
+                gain: round("prefilter gain".to_string(), design.gain)?,
+            }),
+            None => None,
+        };
+
         let columns = |row: usize| -> std::ops::Range<usize> {
             match layout {
                 StateLayout::Dense => 0..n,
@@ -267,6 +295,7 @@ impl ControllerIr {
             plant: *plant,
             compensation,
             u_offset,
+            prefilter,
         })
     }
 
@@ -318,6 +347,11 @@ impl ControllerIr {
         self.u_offset
     }
 
+    /// The reference prefilter, `None` when it is off.
+    pub fn prefilter(&self) -> Option<&StoredPrefilter> {
+        self.prefilter.as_ref()
+    }
+
     /// The bumpless-reset gains C⁺ (code order); empty for a zero reset.
     pub fn bumpless_gains(&self) -> &[f64] {
         &self.c_pinv
@@ -355,19 +389,26 @@ impl ControllerIr {
             Some(_) => (2, 1),
             None => (0, 0),
         };
+        // r − r_f, g·(…), r_f + …, the settle test; the gain.
+        let (filter_multiplies, filter_adds, filter_comparisons, filter_constants) =
+            match self.prefilter {
+                Some(_) => (1, 2, 1, 1),
+                None => (0, 0, 0, 0),
+            };
         CostPerCall {
-            multiplies: multiplies + comp_ops,
+            multiplies: multiplies + comp_ops + filter_multiplies,
             // + 1 for e := r − y.
-            adds: adds + 1 + comp_ops + offset_adds,
+            adds: adds + 1 + comp_ops + offset_adds + filter_adds,
             state_copies: n,
-            comparisons: 2 + comp_comparisons,
+            comparisons: 2 + comp_comparisons + filter_comparisons,
             // A entries, B_e, B_s, C, D, u_min, u_max, C⁺.
             coefficients: self.used_a_entries().count()
                 + 3 * n
                 + 3
                 + self.c_pinv.len()
                 + comp_constants
-                + offset_constants,
+                + offset_constants
+                + filter_constants,
         }
     }
 }

@@ -74,6 +74,7 @@ mod options;
 mod plant_interface;
 pub mod plc_out;
 mod plcopen;
+pub mod prefilter;
 pub mod reference;
 mod templates;
 pub mod verify;
@@ -85,6 +86,7 @@ pub use options::{
     ResetMode,
 };
 pub use plant_interface::PlantInterface;
+pub use prefilter::{DiscretePrefilter, IdealPrefilter, PrefilterKind, PrefilterOptions};
 pub use verify::{Mismatch, VerifyReport, VerifyScenario, verify};
 
 use serde::Serialize;
@@ -130,6 +132,8 @@ pub enum CodegenError {
         value: String,
         reason: &'static str,
     },
+    #[error("`{key}` {message}")]
+    Prefilter { key: &'static str, message: String },
     #[error("`{key}`: {reason}")]
     IncompatibleOptions {
         key: &'static str,

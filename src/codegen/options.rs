@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::CodegenError;
 use super::identifiers;
+use super::prefilter::PrefilterOptions;
 
 /// The IEC elementary type of every signal, state and coefficient.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -135,6 +136,10 @@ pub struct CodegenOptions {
     /// Namespace of the PLCopen XML file: `"tc6_0201"` (Beremiz, OpenPLC)
     /// or `"tc6_0200"` (CODESYS, TwinCAT).
     pub plcopen_namespace: PlcopenNamespace,
+    /// The reference prefilter inside the block (`[codegen.prefilter]`,
+    /// off by default; left out of the canonical config when off).
+    #[serde(skip_serializing_if = "PrefilterOptions::is_off")]
+    pub prefilter: PrefilterOptions,
 }
 
 impl Default for CodegenOptions {
@@ -148,6 +153,7 @@ impl Default for CodegenOptions {
             fb_name: "FB_MuController".to_string(),
             file_stem: "mu_controller".to_string(),
             plcopen_namespace: PlcopenNamespace::default(),
+            prefilter: PrefilterOptions::default(),
         }
     }
 }
@@ -159,6 +165,7 @@ impl CodegenOptions {
     pub fn validate(&self) -> Result<(), CodegenError> {
         identifiers::check_user_identifier("codegen.fb_name", &self.fb_name)?;
         identifiers::check_file_stem("codegen.file_stem", &self.file_stem)?;
+        self.prefilter.validate()?;
         if self.coefficients == CoefficientStorage::Literals && self.loops == LoopStyle::Loops {
             return Err(CodegenError::IncompatibleOptions {
                 key: "codegen.coefficients",

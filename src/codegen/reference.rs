@@ -12,9 +12,13 @@
 //! u_limited last) is [`CompensationConstants`]' own arithmetic on the IR's
 //! stored constants, the one implementation the code follows.
 //!
+//! The reference prefilter, when on, is the statement list's increment
+//! r_f + g·(r − r_f) with its settle test (\[`super::prefilter`\]).
+//!
 //! [`IdealController`] is the independent truth: the controller's equations
 //! in f64 with nalgebra's matrix products, in the controller's own state
-//! order, and the compensation's f64 map ([`DeadbandCompensation::apply`]),
+//! order, the compensation's f64 map ([`DeadbandCompensation::apply`]) and
+//! the prefilter's f64 recursion a·r_f + (1 − a)·r ([`IdealPrefilter`]),
 //! never looking at the IR.
 //!
 //! # References
@@ -30,6 +34,7 @@ use super::CodegenError;
 use super::PlantInterface;
 use super::ir::{Coefficient, ControllerIr, Operand, Sum};
 use super::options::{ElementType, ResetMode};
+use super::prefilter::{DiscretePrefilter, IdealPrefilter};
 use crate::actuator::{CompensationArithmetic, CompensationConstants, DeadbandCompensation};
 use crate::antiwindup::DiscreteController;
 
@@ -146,10 +151,15 @@ pub struct ReferenceController<T: Element> {
     u_max: T,
     compensation: Option<CompensationConstants<T>>,
     u_offset: Option<T>,
+    /// The prefilter's stored gain g, `None` when it is off.
+    prefilter_gain: Option<T>,
     x: Vec<T>,
     x_next: Vec<T>,
     e_prev: T,
     pending: bool,
+    /// The filtered reference r_f (0 at power-up; unused without a
+    /// prefilter).
+    r_f: T,
     u: T,
     u_limited: T,
     u_valve: T,
@@ -199,10 +209,12 @@ impl<T: Element> ReferenceController<T> {
                 ramp_end_command: T::from_f64(c.ramp_end_command),
             }),
             u_offset: ir.u_offset().map(T::from_f64),
+            prefilter_gain: ir.prefilter().map(|p| T::from_f64(p.gain)),
             x: vec![T::ZERO; n],
             x_next: vec![T::ZERO; n],
             e_prev: T::ZERO,
             pending: false,
+            r_f: T::ZERO,
             u: T::ZERO,
             u_limited: T::ZERO,
             u_valve: T::ZERO,
@@ -242,7 +254,18 @@ impl<T: Element> ReferenceController<T> {
 
     /// One call of the block (the standard interface, or `ssMethodType = 1`).
     pub fn step(&mut self, inputs: &BlockInputs<T>) -> BlockOutputs<T> {
-        let e = inputs.r - inputs.y;
+        // The prefilter starts at r where the controller starts (no
+        // update pending, a reset) and while disabled.
+        let reference = match self.prefilter_gain {
+            Some(_) => {
+                if inputs.reset || !self.pending || !inputs.enable {
+                    self.r_f = inputs.r;
+                }
+                self.r_f
+            }
+            None => inputs.r,
+        };
+        let e = reference - inputs.y;
         // The applied valve command in the controller's domain, as a
         // deviation from the operating point.
         let u_sat = match &self.compensation {
@@ -271,6 +294,12 @@ impl<T: Element> ReferenceController<T> {
             self.u = T::ZERO;
         }
         self.limit_and_compensate();
+        if let Some(g) = self.prefilter_gain {
+            // r_f[k+1]; where the step rounds to nothing the filter has
+            // settled and takes r exactly.
+            let next = self.r_f + g * (inputs.r - self.r_f);
+            self.r_f = if next == self.r_f { inputs.r } else { next };
+        }
         self.outputs()
     }
 
@@ -292,6 +321,7 @@ impl<T: Element> ReferenceController<T> {
         self.x.fill(T::ZERO);
         self.e_prev = T::ZERO;
         self.pending = false;
+        self.r_f = T::ZERO;
         self.u = T::ZERO;
         self.limit_and_compensate();
     }
@@ -332,6 +362,12 @@ impl<T: Element> ReferenceController<T> {
     pub fn pending(&self) -> bool {
         self.pending
     }
+
+    /// The prefilter's state r_f (the filtered reference of the next
+    /// call, before its start rule), `None` without a prefilter.
+    pub fn filtered_reference(&self) -> Option<T> {
+        self.prefilter_gain.map(|_| self.r_f)
+    }
 }
 
 /// The controller's equations in f64, in the controller's own state order,
@@ -344,6 +380,7 @@ pub struct IdealController {
     compensation: DeadbandCompensation,
     /// u₀ (0 without an operating point).
     u_offset: f64,
+    prefilter: Option<IdealPrefilter>,
     x: DVector<f64>,
     e_prev: f64,
     pending: bool,
@@ -356,10 +393,18 @@ impl IdealController {
             reset,
             compensation: plant.compensation,
             u_offset: plant.operating_point.u,
+            prefilter: None,
             x: DVector::zeros(controller.order()),
             e_prev: 0.0,
             pending: false,
         }
+    }
+
+    /// The same block with the reference prefilter `filter` (none when
+    /// `None`).
+    pub fn with_prefilter(mut self, filter: Option<DiscretePrefilter>) -> Self {
+        self.prefilter = filter.map(IdealPrefilter::new);
+        self
     }
 
     fn reset_states(&mut self, e: f64, u_sat: f64) {
@@ -377,7 +422,12 @@ impl IdealController {
 
     /// One call.
     pub fn step(&mut self, inputs: &BlockInputs<f64>) -> BlockOutputs<f64> {
-        let e = inputs.r - inputs.y;
+        let start = inputs.reset || !self.pending || !inputs.enable;
+        let reference = match &mut self.prefilter {
+            Some(filter) => filter.step(inputs.r, start),
+            None => inputs.r,
+        };
+        let e = reference - inputs.y;
         let u_sat = self.compensation.invert(inputs.u_sat) - self.u_offset;
         let u = if inputs.enable {
             if inputs.reset {

@@ -258,8 +258,22 @@ struct OperatingPointStatement<'a> {
 }
 
 #[derive(Template)]
+#[template(path = "prefilter.st")]
+struct PrefilterStatement<'a> {
+    /// r_f := r where the block starts, else the update for the next call.
+    start: bool,
+    /// `PF_GAIN`, or its typed literal.
+    gain: &'a str,
+}
+
+#[derive(Template)]
 #[template(path = "step.st")]
 struct Step<'a> {
+    /// `r`, or `r_f` with a prefilter.
+    reference: &'a str,
+    /// The prefilter's start and update (empty without one).
+    prefilter_start: &'a str,
+    prefilter_update: &'a str,
     /// comp⁻¹(u_sat) into u_sat_lin, empty without compensation.
     inverse: &'a str,
     /// u_valve := comp(u_limited) (or u_limited).
@@ -276,6 +290,8 @@ struct Step<'a> {
 #[template(path = "body.st")]
 struct Body<'a> {
     plc_coder: bool,
+    /// Whether the initialize branch clears r_f.
+    prefilter: bool,
     valve: &'a str,
     zero_states: &'a str,
     step: &'a str,
@@ -308,6 +324,16 @@ struct Header<'a> {
     /// The operating point (u0, y0) and the absolute limits
     /// (u0 + u_min, u0 + u_max), if any.
     operating_point: Option<OperatingPointText>,
+    /// The prefilter's τ, a and g (LREAL literals of the design), if any.
+    prefilter: Option<PrefilterText>,
+}
+
+/// The prefilter as the header states it.
+struct PrefilterText {
+    time_constant: String,
+    samples: String,
+    pole: String,
+    gain: String,
 }
 
 /// The operating point as the header states it.
@@ -604,6 +630,20 @@ fn var_blocks(
         "control error e[k] = r - y",
     ));
     locals.push(scalar_decl("e_prev", ty, zero.clone(), "e[k-1]"));
+    if ir.prefilter().is_some() {
+        locals.push(scalar_decl(
+            "r_f",
+            ty,
+            zero.clone(),
+            "prefiltered reference: e = r_f - y",
+        ));
+        locals.push(scalar_decl(
+            "r_f_next",
+            ty,
+            zero.clone(),
+            "r_f + PF_GAIN (r - r_f), r_f of the next call",
+        ));
+    }
     if compensated || offset {
         locals.push(scalar_decl(
             "u_sat_lin",
@@ -822,6 +862,14 @@ fn limit_constants(printer: &Printer<'_>) -> Result<Vec<VarDecl>, CodegenError> 
             "upper control limit",
         ),
     ];
+    if let Some(p) = ir.prefilter() {
+        constants.push(scalar_decl(
+            "PF_GAIN",
+            ty,
+            Some(printer.literal(p.gain)?),
+            "prefilter gain 1 - exp(-Ts/tau)",
+        ));
+    }
     if let Some(u0) = ir.u_offset() {
         constants.push(scalar_decl(
             "U0",
@@ -1059,7 +1107,22 @@ pub(crate) fn render_pou(
         .map_err(render_error("output.st"))?;
     let u_min = printer.scalar("U_MIN", ir.u_min())?;
     let u_max = printer.scalar("U_MAX", ir.u_max())?;
+    let (prefilter_start, prefilter_update) = match ir.prefilter() {
+        Some(p) => {
+            let gain = printer.scalar("PF_GAIN", p.gain)?;
+            let render = |start: bool| {
+                PrefilterStatement { start, gain: &gain }
+                    .render()
+                    .map_err(render_error("prefilter.st"))
+            };
+            (render(true)?, render(false)?)
+        }
+        None => (String::new(), String::new()),
+    };
     let step = Step {
+        reference: if ir.prefilter().is_some() { "r_f" } else { "r" },
+        prefilter_start: &prefilter_start,
+        prefilter_update: &prefilter_update,
         inverse: &inverse,
         valve: &valve,
         reset_states: &reset_states,
@@ -1073,6 +1136,7 @@ pub(crate) fn render_pou(
     .map_err(render_error("step.st"))?;
     let body = Body {
         plc_coder: options.interface == Interface::PlcCoder,
+        prefilter: ir.prefilter().is_some(),
         valve: &valve,
         zero_states: &zero_states,
         step: &step,
@@ -1117,6 +1181,26 @@ pub(crate) fn render_pou(
                     y0: op.y.to_string(),
                     u_min: (op.u + ir.u_min()).to_string(),
                     u_max: (op.u + ir.u_max()).to_string(),
+                })
+            }
+            None => None,
+        },
+        prefilter: match ir.prefilter() {
+            Some(p) => {
+                let text = |name: &str, value: f64| {
+                    format_real_literal(value, ElementType::Lreal).map_err(|error| {
+                        CodegenError::Coefficient {
+                            name: name.to_string(),
+                            error,
+                        }
+                    })
+                };
+                let d = &p.design;
+                Some(PrefilterText {
+                    time_constant: text("prefilter time constant", d.time_constant)?,
+                    samples: format!("{:.1}", d.time_constant / d.ts),
+                    pole: text("prefilter pole", d.pole)?,
+                    gain: text("prefilter gain", d.gain)?,
                 })
             }
             None => None,

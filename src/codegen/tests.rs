@@ -706,6 +706,7 @@ fn snapshots_representative_order_8() {
                 fb_name: "FB_Valve_Position".to_string(),
                 file_stem: "valve".to_string(),
                 plcopen_namespace: PlcopenNamespace::default(),
+                prefilter: Default::default(),
             },
         ),
         (

@@ -3,7 +3,8 @@
 //! [`verify`] compiles the ST text with the embedded interpreter
 //! ([`crate::st`]), runs the block call by call next to the
 //! [`ReferenceController`] of the same IR, and compares after every call
-//! the outputs `u`, `u_limited`, `u_valve` and every state: bit for bit for REAL (the
+//! the outputs `u`, `u_limited`, `u_valve`, every state and, with a
+//! reference prefilter, its state `r_f`: bit for bit for REAL (the
 //! reference computes in f32 in the same operation order, so any
 //! difference is a defect of the code or of the interpreter), within
 //! 1e-12 relative for LREAL. It also runs the [`IdealController`] (the
@@ -126,6 +127,8 @@ pub enum Observed {
     UValve,
     /// 0-based state index in the code's order.
     State(usize),
+    /// The prefilter's state r_f (blocks with a prefilter only).
+    FilteredReference,
 }
 
 impl Observed {
@@ -135,6 +138,7 @@ impl Observed {
             Observed::ULimited => "u_limited".to_string(),
             Observed::UValve => "u_valve".to_string(),
             Observed::State(i) => format!("x[{}]", i + 1),
+            Observed::FilteredReference => "r_f".to_string(),
         }
     }
 }
@@ -282,11 +286,17 @@ pub fn run_calls_against_reference<T: Element>(
     }
     let mut reference = ReferenceController::<T>::new(ir)?;
     let plant = *ir.plant_interface();
-    let mut ideal = IdealController::new(controller, ir.reset, &plant);
+    let prefilter = ir.prefilter().map(|p| p.design);
+    let fresh_ideal =
+        || IdealController::new(controller, ir.reset, &plant).with_prefilter(prefilter);
+    let mut ideal = fresh_ideal();
     let round = |v: f64| T::from_f64(v).to_f64();
     let n = ir.order();
     let mut observed = vec![Observed::U, Observed::ULimited, Observed::UValve];
     observed.extend((0..n).map(Observed::State));
+    if prefilter.is_some() {
+        observed.push(Observed::FilteredReference);
+    }
 
     let mut report = VerifyReport {
         element_type: T::TYPE,
@@ -322,7 +332,7 @@ pub fn run_calls_against_reference<T: Element>(
         let steps = call.method.is_none_or(|m| m == 1);
         let ideal_out = match call.method {
             Some(0) => {
-                ideal = IdealController::new(controller, ir.reset, &plant);
+                ideal = fresh_ideal();
                 None
             }
             _ if steps => Some(ideal.step(&inputs)),
@@ -338,6 +348,9 @@ pub fn run_calls_against_reference<T: Element>(
                 Observed::ULimited => out.u_limited.to_f64(),
                 Observed::UValve => out.u_valve.to_f64(),
                 Observed::State(i) => reference.states().get(i).map_or(f64::NAN, |x| x.to_f64()),
+                Observed::FilteredReference => reference
+                    .filtered_reference()
+                    .map_or(f64::NAN, |r| r.to_f64()),
             };
             let value = block.read(what)?;
             let same_bits = match T::TYPE {
@@ -498,6 +511,7 @@ impl BlockUnderTest for InterpretedBlock<'_> {
             Observed::UValve => self.instance.get("u_valve"),
             Observed::State(i) if self.loops => self.instance.get_element("x", &[i as i64 + 1]),
             Observed::State(i) => self.instance.get(&format!("x_{}", i + 1)),
+            Observed::FilteredReference => self.instance.get("r_f"),
         }
         .map_err(|e| self.runtime_error(&e))?;
         self.number(value, &what.name())
@@ -686,6 +700,10 @@ mod tests {
                 Observed::ULimited => out.u_limited.to_f64(),
                 Observed::UValve => out.u_valve.to_f64(),
                 Observed::State(i) => self.block.states()[i].to_f64(),
+                Observed::FilteredReference => self
+                    .block
+                    .filtered_reference()
+                    .map_or(f64::NAN, |r| r.to_f64()),
             };
             let defective = self.defect_from.is_some_and(|k| self.calls > k) && what == Observed::U;
             // One unit in the last place of f32 (far above f64's).

@@ -250,6 +250,10 @@ pub struct CodeSummary {
     pub realizations: Vec<RealizationFigures>,
     pub verification: VerifyReport,
     pub software_in_the_loop: SilReport,
+    /// The block's reference prefilter (`[codegen.prefilter]`), absent
+    /// when it is off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prefilter: Option<crate::codegen::DiscretePrefilter>,
 }
 
 /// Everything `report.json` holds.
@@ -406,6 +410,12 @@ pub fn summarize(config: &Config, run: &Run) -> RunReport {
             realizations: run.antiwindup.realizations.clone(),
             verification: run.code.verification.clone(),
             software_in_the_loop: run.code.sil.clone(),
+            prefilter: config
+                .codegen
+                .prefilter
+                .discretize(config.simulation.ts)
+                .ok()
+                .flatten(),
         },
     }
 }
@@ -925,6 +935,13 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
                 ]
                 .into_iter()
                 .chain(model_test_paragraphs(&report.evaluation))
+                .chain(report.code.prefilter.map(|p| {
+                    format!(
+                        "{} Both controllers' closed-loop tests run behind it; their \
+                         figures are against the commanded reference.",
+                        p.describe()
+                    )
+                }))
                 .collect(),
                 tables: vec![
                     table2(
@@ -967,7 +984,10 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
                         report.code.cost.adds
                     ),
                     verification,
-                ],
+                ]
+                .into_iter()
+                .chain(report.code.prefilter.map(|p| p.describe()))
+                .collect(),
                 tables: vec![code],
                 figures: vec![],
             },
