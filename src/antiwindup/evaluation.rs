@@ -649,8 +649,12 @@ pub fn evaluate_on_model_prefiltered(
         nominal.sample_time(),
         plan.random_seed,
     )?;
-    let (random_plain, random_anti_windup) =
-        random_tests(&mut nominal, controllers, &reference, prefilter.as_deref_mut())?;
+    let (random_plain, random_anti_windup) = random_tests(
+        &mut nominal,
+        controllers,
+        &reference,
+        prefilter.as_deref_mut(),
+    )?;
     let mut runs = Vec::new();
     if perturbed {
         for (delta, label) in [(-1.0, "G(1 − W_M), δ = −1"), (1.0, "G(1 + W_M), δ = +1")] {

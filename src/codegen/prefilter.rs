@@ -100,7 +100,8 @@ impl PrefilterOptions {
 
     /// The checks that need no sample time. Errors name the key.
     pub fn validate(&self) -> Result<(), CodegenError> {
-        let bad = |key: &'static str, message: String| Err(CodegenError::Prefilter { key, message });
+        let bad =
+            |key: &'static str, message: String| Err(CodegenError::Prefilter { key, message });
         match (self.kind, self.time_constant) {
             (PrefilterKind::None, None) => Ok(()),
             (PrefilterKind::None, Some(tau)) => bad(
@@ -244,11 +245,11 @@ impl crate::antiwindup::evaluation::ReferenceFilter for IdealPrefilter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::codegen::PlantInterface;
     use crate::codegen::fixtures;
     use crate::codegen::ir::ControllerIr;
     use crate::codegen::options::{CodegenOptions, ElementType, ResetMode};
     use crate::codegen::reference::{BlockInputs, Element, IdealController, ReferenceController};
-    use crate::codegen::PlantInterface;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -286,8 +287,12 @@ mod tests {
         for case in 0..cases {
             let samples: f64 = rng.random_range(1.0..1000.0);
             let tau = samples * ts;
-            let ir = ControllerIr::build(&k, &PlantInterface::default(), &options(ElementType::Real, tau))
-                .expect("valid");
+            let ir = ControllerIr::build(
+                &k,
+                &PlantInterface::default(),
+                &options(ElementType::Real, tau),
+            )
+            .expect("valid");
             let mut block = ReferenceController::<f32>::new(&ir).expect("REAL");
             let start: f32 = rng.random_range(-3.0..3.0);
             let target: f32 = rng.random_range(-3.0..3.0) * 10f32.powi(rng.random_range(-3..3));
@@ -299,7 +304,11 @@ mod tests {
                 block.step(&call(target, 0.0, false, true));
             }
             let r_f = block.filtered_reference().expect("on");
-            assert_eq!(r_f.to_bits(), target.to_bits(), "case {case}: τ = {samples} Ts, {r_f} vs {target}");
+            assert_eq!(
+                r_f.to_bits(),
+                target.to_bits(),
+                "case {case}: τ = {samples} Ts, {r_f} vs {target}"
+            );
             // The naive recursion in f32 from the same start.
             let g = ir.prefilter().expect("on").gain as f32;
             let mut naive = start;
@@ -308,7 +317,10 @@ mod tests {
             }
             stalled += usize::from(naive != target);
         }
-        assert!(stalled > cases / 4, "the naive loop stalled on only {stalled} of {cases}");
+        assert!(
+            stalled > cases / 4,
+            "the naive loop stalled on only {stalled} of {cases}"
+        );
     }
 
     /// The REAL block's filtered reference follows the closed form
@@ -322,8 +334,12 @@ mod tests {
         let k = fixtures::dense_stable(3, 4);
         for samples in [1.0, 2.5, 10.0, 100.0] {
             let tau = samples * k.ts;
-            let ir = ControllerIr::build(&k, &PlantInterface::default(), &options(ElementType::Real, tau))
-                .expect("valid");
+            let ir = ControllerIr::build(
+                &k,
+                &PlantInterface::default(),
+                &options(ElementType::Real, tau),
+            )
+            .expect("valid");
             let design = ir.prefilter().expect("on").design;
             let mut block = ReferenceController::<f32>::new(&ir).expect("REAL");
             block.step(&call(0.0, 0.0, false, true));
@@ -443,7 +459,10 @@ mod tests {
             &options(ElementType::Real, 0.2 * k.ts),
         )
         .expect_err("too short");
-        assert!(err.to_string().contains("codegen.prefilter.time_constant"), "{err}");
+        assert!(
+            err.to_string().contains("codegen.prefilter.time_constant"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -456,7 +475,10 @@ mod tests {
         for m in 0..200 {
             let expected = 1.0 - (-(m as f64) * ts / tau).exp();
             let got = f.step(1.0, false);
-            assert!((got - expected).abs() <= 1e-15, "m = {m}: {got} vs {expected}");
+            assert!(
+                (got - expected).abs() <= 1e-15,
+                "m = {m}: {got} vs {expected}"
+            );
         }
     }
 
@@ -486,7 +508,11 @@ mod tests {
         assert!(PrefilterOptions::default().check_sample_time(0.01).is_ok());
         assert!(PrefilterOptions::default().is_off());
         assert!(!PrefilterOptions::first_order(0.05).is_off());
-        assert!(PrefilterOptions::first_order(0.05).check_sample_time(0.01).is_ok());
+        assert!(
+            PrefilterOptions::first_order(0.05)
+                .check_sample_time(0.01)
+                .is_ok()
+        );
         for (options, needle) in [
             (PrefilterOptions::first_order(f64::NAN), "finite"),
             (PrefilterOptions::first_order(-0.1), "positive"),
@@ -515,8 +541,16 @@ mod tests {
             assert!(text.contains(needle), "{text}");
         }
         // The bounds themselves are allowed.
-        assert!(PrefilterOptions::first_order(0.01).check_sample_time(0.01).is_ok());
-        assert!(PrefilterOptions::first_order(9.99).check_sample_time(0.01).is_ok());
+        assert!(
+            PrefilterOptions::first_order(0.01)
+                .check_sample_time(0.01)
+                .is_ok()
+        );
+        assert!(
+            PrefilterOptions::first_order(9.99)
+                .check_sample_time(0.01)
+                .is_ok()
+        );
     }
 
     #[test]

@@ -1100,6 +1100,72 @@ mod interpreter_tests {
         }
     }
 
+    /// With the reference prefilter on, the interpreted block is
+    /// equivalent to the reference in every option (its state r_f
+    /// compared after every call too), with and without a compensation;
+    /// a digit changed in its gain, or the prefilter left out of the
+    /// code, is found.
+    #[test]
+    fn prefiltered_blocks_are_equivalent_to_the_reference() {
+        use crate::codegen::PrefilterOptions;
+        let scenario = VerifyScenario::default();
+        let cases = [
+            (
+                "dense8",
+                fixtures::dense_stable(8, 81),
+                PlantInterface::default(),
+            ),
+            (
+                "modal1",
+                fixtures::modal(&[1], 82),
+                fixtures::valve_compensation(),
+            ),
+            (
+                "real1_pair1",
+                fixtures::modal(&[1, 2], 83),
+                fixtures::operating_point(),
+            ),
+        ];
+        for (name, k, plant) in &cases {
+            for options in option_matrix() {
+                let options = CodegenOptions {
+                    prefilter: PrefilterOptions::first_order(3.0 * k.ts),
+                    ..options
+                };
+                let code = generate(k, plant, &options, &meta()).expect("generates");
+                let report = verify(&code.st_source, k, plant, &options, &scenario)
+                    .unwrap_or_else(|e| panic!("{name} {}: {e}", option_tag(&options)));
+                assert!(
+                    report.passed(),
+                    "{name} {}: {report:?}",
+                    option_tag(&options)
+                );
+                if options.element_type == ElementType::Real {
+                    assert!(report.bit_identical);
+                }
+            }
+        }
+        let (_, k, plant) = &cases[0];
+        let options = CodegenOptions {
+            prefilter: PrefilterOptions::first_order(3.0 * k.ts),
+            ..CodegenOptions::default()
+        };
+        let code = generate(k, plant, &options, &meta()).expect("generates");
+        let corrupted = corrupt_after(&code.st_source, "PF_GAIN : REAL := ", 5);
+        match verify(&corrupted, k, plant, &options, &scenario) {
+            Err(CodegenError::NotEquivalent(report)) => {
+                let mismatch = report.first_mismatch.as_ref().expect("located");
+                assert_eq!(mismatch.variable, "r_f", "{mismatch:?}");
+            }
+            other => panic!("corrupted PF_GAIN passed: {other:?}"),
+        }
+        let unfiltered = generate(k, plant, &CodegenOptions::default(), &meta()).expect("plain");
+        assert!(matches!(
+            verify(&unfiltered.st_source, k, plant, &options, &scenario),
+            Err(CodegenError::Interpreter { .. } | CodegenError::NotEquivalent(_))
+        ));
+    }
+
     /// A block generated without the compensation fails against the
     /// compensated reference, and one digit changed in a compensation
     /// constant is found: the comparison sees the compensation.

@@ -16,13 +16,15 @@ use muplc::codegen::verify::{BlockUnderTest, Observed};
 use crate::harness::Call;
 
 /// The index of an observed value in a line of the harness (and in
-/// [`Recorder::values`]): u, u_limited, u_valve, x[1..n].
-pub fn column(what: Observed) -> usize {
+/// [`Recorder::values`]) of a block of order `order`: u, u_limited,
+/// u_valve, x[1..n], then r_f with a prefilter.
+pub fn column(what: Observed, order: usize) -> usize {
     match what {
         Observed::U => 0,
         Observed::ULimited => 1,
         Observed::UValve => 2,
         Observed::State(i) => 3 + i,
+        Observed::FilteredReference => 3 + order,
     }
 }
 
@@ -59,6 +61,7 @@ impl<T: Element> BlockUnderTest for Recorder<T> {
         let out = self.block.outputs();
         let mut values = vec![out.u.to_f64(), out.u_limited.to_f64(), out.u_valve.to_f64()];
         values.extend(self.block.states().iter().map(|x| x.to_f64()));
+        values.extend(self.block.filtered_reference().map(|r| r.to_f64()));
         self.calls.push((method, *inputs));
         self.values.push(values);
         Ok(())
@@ -66,7 +69,8 @@ impl<T: Element> BlockUnderTest for Recorder<T> {
 
     fn read(&self, what: Observed) -> Result<f64, CodegenError> {
         let last = self.values.last().map(Vec::as_slice).unwrap_or(&[]);
-        Ok(last.get(column(what)).copied().unwrap_or(f64::NAN))
+        let order = self.block.states().len();
+        Ok(last.get(column(what, order)).copied().unwrap_or(f64::NAN))
     }
 }
 
@@ -75,16 +79,19 @@ impl<T: Element> BlockUnderTest for Recorder<T> {
 pub struct Replay<'a> {
     calls: &'a [Call],
     values: &'a [Vec<f64>],
+    order: usize,
     next: usize,
     /// The first call whose inputs differ from the recorded ones.
     pub input_mismatch: Option<usize>,
 }
 
 impl<'a> Replay<'a> {
-    pub fn new(calls: &'a [Call], values: &'a [Vec<f64>]) -> Self {
+    /// The program's values for a block of order `order`.
+    pub fn new(calls: &'a [Call], values: &'a [Vec<f64>], order: usize) -> Self {
         Replay {
             calls,
             values,
+            order,
             next: 0,
             input_mismatch: None,
         }
@@ -122,6 +129,9 @@ impl BlockUnderTest for Replay<'_> {
             .and_then(|k| self.values.get(k))
             .map(Vec::as_slice)
             .unwrap_or(&[]);
-        Ok(line.get(column(what)).copied().unwrap_or(f64::NAN))
+        Ok(line
+            .get(column(what, self.order))
+            .copied()
+            .unwrap_or(f64::NAN))
     }
 }

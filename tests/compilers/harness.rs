@@ -10,7 +10,8 @@
 //! floats with `memcpy`, and each output is printed as its bit pattern in
 //! hex: both directions are exact without a decimal or `%a` conversion to
 //! trust. Per call the program prints one line: u, u_limited, u_valve, then x[1..n]
-//! in the code's order (the order of `muplc::codegen::verify::Observed`).
+//! in the code's order (the order of `muplc::codegen::verify::Observed`),
+//! then r_f for a block with a reference prefilter.
 
 use std::fmt::Write;
 
@@ -34,6 +35,9 @@ pub struct Block<'a> {
     pub plc_coder: bool,
     pub states: States,
     pub order: usize,
+    /// Whether the block has a reference prefilter (its state `r_f` is
+    /// printed after the states).
+    pub prefilter: bool,
 }
 
 /// One call: `ssMethodType` (PLC Coder interface) and the inputs, already
@@ -162,6 +166,9 @@ pub fn source(block: &Block<'_>, calls: &[Call]) -> String {
             }
         }
     }
+    if block.prefilter {
+        c.push_str("        print(__GET_VAR(fb.R_F));\n");
+    }
     c.push_str("        putchar('\\n');\n    }\n    return 0;\n}\n");
     c
 }
@@ -169,7 +176,7 @@ pub fn source(block: &Block<'_>, calls: &[Call]) -> String {
 /// The values the harness printed: per call u, u_limited, u_valve, x[1..n], each
 /// widened exactly to f64.
 pub fn parse(stdout: &str, block: &Block<'_>, calls: usize) -> Result<Vec<Vec<f64>>, String> {
-    let per_line = 3 + block.order;
+    let per_line = 3 + block.order + usize::from(block.prefilter);
     let lines: Vec<&str> = stdout.lines().collect();
     if lines.len() != calls {
         return Err(format!(

@@ -267,7 +267,7 @@ fn compare<T: Element>(
     calls: &[Call],
     values: &[Vec<f64>],
 ) -> Result<VerifyReport, String> {
-    let mut replay = blocks::Replay::new(calls, values);
+    let mut replay = blocks::Replay::new(calls, values, ir.order());
     let report = run_calls_against_reference::<T>(&mut replay, ir, &variant.controller, scenario)
         .map_err(|e| e.to_string())?;
     if let Some(k) = replay.input_mismatch {
@@ -301,6 +301,7 @@ fn check_variant<T: Element>(
             LoopStyle::Unrolled => States::Scalars,
         },
         order: ir.order(),
+        prefilter: ir.prefilter().is_some(),
     };
 
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;

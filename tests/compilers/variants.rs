@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use muplc::antiwindup::DiscreteController;
 use muplc::codegen::{
     CodegenOptions, CoefficientStorage, ElementType, GenerationMeta, Interface, LoopStyle,
-    PlantInterface, ResetMode, fixtures, generate, plc_out,
+    PlantInterface, PrefilterOptions, ResetMode, fixtures, generate, plc_out,
 };
 use muplc::pipeline::ControllerFile;
 
@@ -228,6 +228,9 @@ pub fn matrix() -> Vec<Variant> {
         for (form, element_type) in forms {
             let (anti_windup, plc_coder, bumpless) = COMBINATIONS[combination % COMBINATIONS.len()];
             let compensated = (combination / 2) % 2 == 1;
+            // Every third variant filters its reference (a time constant
+            // of 3 Ts).
+            let prefiltered = combination % 3 == 1;
             combination += 1;
             let plant = if compensated {
                 fixtures::valve_compensation()
@@ -258,10 +261,15 @@ pub fn matrix() -> Vec<Variant> {
                 } else {
                     ResetMode::Zero
                 },
+                prefilter: if prefiltered {
+                    PrefilterOptions::first_order(3.0 * controller.ts)
+                } else {
+                    PrefilterOptions::default()
+                },
                 ..CodegenOptions::default()
             };
             let name = format!(
-                "{shape}_{}_{}_{}_{}_{}{}",
+                "{shape}_{}_{}_{}_{}_{}{}{}",
                 element_type.iec_name().to_ascii_lowercase(),
                 match form {
                     Form::Loops => "loops",
@@ -272,6 +280,7 @@ pub fn matrix() -> Vec<Variant> {
                 if plc_coder { "plccoder" } else { "standard" },
                 if bumpless { "bumpless" } else { "zero" },
                 if compensated { "_comp" } else { "" },
+                if prefiltered { "_pf" } else { "" },
             );
             let code = generate(&controller, &plant, &options, &meta(&name))
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
