@@ -1,0 +1,708 @@
+<?xml version="1.0" encoding="utf-8"?>
+<project xmlns="http://www.plcopen.org/xml/tc6_0201">
+  <fileHeader companyName="muplc" productName="muplc" productVersion="0.1.0" creationDateTime="1970-01-01T00:00:00"/>
+  <contentHeader name="FB_MuController">
+    <coordinateInfo>
+      <fbd>
+        <scaling x="1" y="1"/>
+      </fbd>
+      <ld>
+        <scaling x="1" y="1"/>
+      </ld>
+      <sfc>
+        <scaling x="1" y="1"/>
+      </sfc>
+    </coordinateInfo>
+  </contentHeader>
+  <types>
+    <dataTypes/>
+    <pous>
+      <pou name="FB_MuController" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="r">
+              <type>
+                <REAL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">reference r[k]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="y">
+              <type>
+                <REAL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">measurement y[k]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="u_sat">
+              <type>
+                <REAL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">valve command applied since the previous call, u_sat[k-1]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="reset">
+              <type>
+                <BOOL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">TRUE: set the reset state</xhtml>
+              </documentation>
+            </variable>
+            <variable name="enable">
+              <type>
+                <BOOL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">FALSE: output zero, hold the reset state</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="u">
+              <type>
+                <REAL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control u[k] = C x[k] + D e[k]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="u_limited">
+              <type>
+                <REAL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">LIMIT(u_min, u, u_max)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="u_valve">
+              <type>
+                <REAL/>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">actuator command comp(u_limited), dead band compensated</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <localVars>
+            <variable name="x">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6"/>
+                  <baseType>
+                    <REAL/>
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <arrayValue>
+                  <value repetitionValue="6">
+                    <simpleValue value="0.0"/>
+                  </value>
+                </arrayValue>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">states x[k]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="x_next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6"/>
+                  <baseType>
+                    <REAL/>
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <arrayValue>
+                  <value repetitionValue="6">
+                    <simpleValue value="0.0"/>
+                  </value>
+                </arrayValue>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">next states: x is not overwritten while it is read</xhtml>
+              </documentation>
+            </variable>
+            <variable name="e">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control error e[k] = r - y</xhtml>
+              </documentation>
+            </variable>
+            <variable name="e_prev">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">e[k-1]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="r_f">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">prefiltered reference: e = r_f - y</xhtml>
+              </documentation>
+            </variable>
+            <variable name="r_f_next">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">r_f + PF_GAIN (r - r_f), r_f of the next call</xhtml>
+              </documentation>
+            </variable>
+            <variable name="u_sat_lin">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">comp^-1(u_sat): the applied control in the controller&#39;s domain</xhtml>
+              </documentation>
+            </variable>
+            <variable name="acc">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">running sum of products</xhtml>
+              </documentation>
+            </variable>
+            <variable name="pending">
+              <type>
+                <BOOL/>
+              </type>
+              <initialValue>
+                <simpleValue value="FALSE"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">TRUE: the next call completes a state update</xhtml>
+              </documentation>
+            </variable>
+            <variable name="i">
+              <type>
+                <INT/>
+              </type>
+            </variable>
+            <variable name="j">
+              <type>
+                <INT/>
+              </type>
+            </variable>
+          </localVars>
+          <localVars constant="true">
+            <variable name="A">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6"/>
+                  <dimension lower="1" upper="6"/>
+                  <baseType>
+                    <REAL/>
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <arrayValue>
+                  <value>
+                    <simpleValue value="0.859731257"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0931453034"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.260221064"/>
+                  </value>
+                  <value>
+                    <simpleValue value="6.42756326E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0841781422"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.014724087"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0181572773"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.985981584"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.092485711"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-2.14492669E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.028256109"/>
+                  </value>
+                  <value>
+                    <simpleValue value="4.91123926E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.265096724"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0592261739"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.0254189074"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.047164198"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.531008124"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.100193329"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-6.54317159E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-1.81676704E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.0471318439"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.988908291"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.134619787"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-9.07874055E-5"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.08572115"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0233122334"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.530756474"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.134611204"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.638194263"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0682703927"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0149934813"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-4.1881525E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.100143299"/>
+                  </value>
+                  <value>
+                    <simpleValue value="9.22710897E-5"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0682681724"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.986728966"/>
+                  </value>
+                </arrayValue>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">state matrix, one row per line</xhtml>
+              </documentation>
+            </variable>
+            <variable name="B_E">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6"/>
+                  <baseType>
+                    <REAL/>
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <arrayValue>
+                  <value>
+                    <simpleValue value="2.69807503E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.0623313822"/>
+                  </value>
+                  <value>
+                    <simpleValue value="3.25733563E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="8.32358128E-5"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-1.94447188E-4"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-4.06285435E-5"/>
+                  </value>
+                </arrayValue>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">input vector of the control error</xhtml>
+              </documentation>
+            </variable>
+            <variable name="B_S">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6"/>
+                  <baseType>
+                    <REAL/>
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <arrayValue>
+                  <value>
+                    <simpleValue value="0.358470351"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.0895550698"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.331071138"/>
+                  </value>
+                  <value>
+                    <simpleValue value="3.74531373E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.0576096103"/>
+                  </value>
+                  <value>
+                    <simpleValue value="8.60373583E-3"/>
+                  </value>
+                </arrayValue>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">input vector of the applied control u_sat</xhtml>
+              </documentation>
+            </variable>
+            <variable name="C">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6"/>
+                  <baseType>
+                    <REAL/>
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <arrayValue>
+                  <value>
+                    <simpleValue value="0.363497972"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.090447247"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-0.329532802"/>
+                  </value>
+                  <value>
+                    <simpleValue value="-3.73062748E-3"/>
+                  </value>
+                  <value>
+                    <simpleValue value="0.0573689267"/>
+                  </value>
+                  <value>
+                    <simpleValue value="8.5680997E-3"/>
+                  </value>
+                </arrayValue>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">output row</xhtml>
+              </documentation>
+            </variable>
+            <variable name="D">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.737937808"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">feedthrough of the control error</xhtml>
+              </documentation>
+            </variable>
+            <variable name="U_MIN">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="-1.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lower control limit</xhtml>
+              </documentation>
+            </variable>
+            <variable name="U_MAX">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="1.0"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">upper control limit</xhtml>
+              </documentation>
+            </variable>
+            <variable name="PF_GAIN">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.393469334"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">prefilter gain 1 - exp(-Ts/tau)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_D">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.174194336"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">dead band d added outside the ramp</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_GAIN">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.825805664"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">1 - d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_RAMP">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.0199999996"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">half-width w of the ramp through zero</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_SLOPE">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="9.53552246"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">ramp slope (d + (1 - d) w) / w</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_INV_GAIN">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="1.21093869"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">1 / (1 - d)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_INV_SLOPE">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.104871027"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w / (d + (1 - d) w)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="COMP_EDGE">
+              <type>
+                <REAL/>
+              </type>
+              <initialValue>
+                <simpleValue value="0.190710455"/>
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">d + (1 - d) w: the valve command at the end of the ramp</xhtml>
+              </documentation>
+            </variable>
+          </localVars>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_MuController: discrete robust controller for IEC 61131-3.
+GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
+
+Generator   : muplc 0.1.0
+Config hash : 0399df66cb9b52e539ac0bdae01dd195aeab88b850dafbdcf6442a0c4f847f24
+Source      : prefilter: mu-controller of order 20 reduced to 6, anti-windup M = B2 + H12
+
+Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a
+              cyclic task with that period; the coefficients are only valid
+              for it.
+Equations   : e[k] = r_f[k] - y[k]
+              x[k+1] = A x[k] + B_e e[k] + B_s u_sat[k]
+              u[k] = C x[k] + D e[k],  u_limited[k] = LIMIT(u_min, u[k], u_max)
+              with u_min = -1.0, u_max = 1.0.
+Prefilter   : r_f is the reference r through the first-order lag
+              1/(tau s + 1), tau = 0.02 s (2.0 Ts), discretized by
+              zero-order hold: r_f[k+1] = r_f[k] + g (r[k] - r_f[k]) with
+              g = 1 - a = 0.39346934028736658, a = exp(-Ts/tau) = 0.60653065971263342.
+              r_f starts at r (no kick) on the first call after power-up,
+              a disable or a reset, and tracks r while disabled. r_f = r
+              is a fixed point, so a constant r gives r_f = r exactly: when
+              the step g (r - r_f) no longer changes r_f, r_f := r.
+Actuator    : drive the valve with u_valve, not u_limited. The controller was
+              identified and designed through a dead-band compensation
+              u_valve = comp(u_limited) with dead band d = 0.1741943359375 and ramp
+              half-width w = 0.02:
+                comp(v) = d + (1 - d) v      for v &#62; w,
+                          -d + (1 - d) v     for v &#60; -w,
+                          v (d + (1 - d) w)/w otherwise;
+              comp maps [-1, 1] onto [-1, 1]. Signal domains: r, y and e
+              are the measurement&#39;s; u, u_limited, u_min, u_max and the
+              states are the controller&#39;s (compensated, linear) domain;
+              u_valve and u_sat are valve commands (duty).
+u_sat       : at call k, input u_sat must carry u_sat[k-1], the valve command
+              that was actually applied since the previous call (u_valve
+              after any limiting downstream). The block maps it back,
+              u_sat_lin = comp^-1(u_sat), and uses u_sat_lin wherever the
+              equations say u_sat: it first completes the pending update
+              x[k] = A x[k-1] + B_e e[k-1] + B_s u_sat_lin[k-1], skipped on
+              the first call after power-up, reset or disable, then
+              computes u[k].
+Order       : 6 states
+Realization : dense state matrix A (full realization)
+Element type: REAL (IEEE 754 32-bit binary floating point)
+Rounding    : muplc verified this block bit for bit with every operation
+              rounded to 32 bits (no fused multiply-add, no wider
+              intermediates); a target that contracts a*b + c or keeps wider
+              intermediates may differ from that reference in the last bits.
+Code form   : FOR loops over state and coefficient arrays (VAR CONSTANT)
+Cost / call : 58 multiplications (multiply-accumulates), 53 additions,
+              6 state copies, 7 comparisons; 65 stored coefficients.
+Reset       : reset = TRUE (with enable = TRUE) sets the states to
+              zero, skips the update, and outputs u = D e.
+Enable      : enable = FALSE outputs u = 0.0, u_limited = LIMIT(u_min, 0.0,
+              u_max) and u_valve from it, holds the states at their reset
+              value (zero) and clears the pending update: the first call
+              with enable = TRUE acts like the first call after a reset.
+Power-up    : states zero, no update pending.</xhtml>
+          </documentation>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">(* reference prefilter: it starts at r, so the first call does not kick *)
+IF reset OR NOT pending OR NOT enable THEN
+    r_f := r;
+END_IF;
+e := r_f - y;
+(* the applied valve command in the controller&#39;s domain: comp^-1(u_sat) *)
+IF u_sat &#62; COMP_EDGE THEN
+    u_sat_lin := (u_sat - COMP_D) * COMP_INV_GAIN;
+ELSIF u_sat &#60; -COMP_EDGE THEN
+    u_sat_lin := (u_sat + COMP_D) * COMP_INV_GAIN;
+ELSE
+    u_sat_lin := u_sat * COMP_INV_SLOPE;
+END_IF;
+IF enable THEN
+    IF reset THEN
+        (* reset state, no pending update *)
+        FOR i := 1 TO 6 DO
+            x[i] := REAL#0.0;
+        END_FOR;
+    ELSIF pending THEN
+        (* x[k] = A x[k-1] + B_e e[k-1] + B_s u_sat[k-1], through x_next *)
+        FOR i := 1 TO 6 DO
+            acc := A[i, 1] * x[1];
+            FOR j := 2 TO 6 DO
+                acc := acc + A[i, j] * x[j];
+            END_FOR;
+            x_next[i] := acc + B_E[i] * e_prev + B_S[i] * u_sat_lin;
+        END_FOR;
+        FOR i := 1 TO 6 DO
+            x[i] := x_next[i];
+        END_FOR;
+    END_IF;
+    acc := C[1] * x[1];
+    FOR i := 2 TO 6 DO
+        acc := acc + C[i] * x[i];
+    END_FOR;
+    u := acc + D * e;
+    e_prev := e;
+    pending := TRUE;
+ELSE
+    (* disabled: reset state, no pending update, zero output *)
+    FOR i := 1 TO 6 DO
+        x[i] := REAL#0.0;
+    END_FOR;
+    pending := FALSE;
+    u := REAL#0.0;
+END_IF;
+u_limited := LIMIT(U_MIN, u, U_MAX);
+(* dead-band compensation: the valve command comp(u_limited) *)
+IF u_limited &#62; COMP_RAMP THEN
+    u_valve := COMP_D + COMP_GAIN * u_limited;
+ELSIF u_limited &#60; -COMP_RAMP THEN
+    u_valve := -COMP_D + COMP_GAIN * u_limited;
+ELSE
+    u_valve := u_limited * COMP_SLOPE;
+END_IF;
+(* reference prefilter for the next call: first-order lag (ZOH); settled at r
+   exactly once its step rounds to nothing *)
+r_f_next := r_f + PF_GAIN * (r - r_f);
+IF r_f_next = r_f THEN
+    r_f := r;
+ELSE
+    r_f := r_f_next;
+END_IF;</xhtml>
+          </ST>
+        </body>
+      </pou>
+    </pous>
+  </types>
+  <instances>
+    <configurations/>
+  </instances>
+</project>
