@@ -3,7 +3,8 @@
 //! [`verify`] compiles the ST text with the embedded interpreter
 //! ([`crate::st`]), runs the block call by call next to the
 //! [`ReferenceController`] of the same IR, and compares after every call
-//! the outputs `u`, `u_limited`, `u_valve` and every state: bit for bit for REAL (the
+//! the outputs `u`, `u_limited`, `u_valve`, every state and, with a
+//! reference prefilter, its state `r_f`: bit for bit for REAL (the
 //! reference computes in f32 in the same operation order, so any
 //! difference is a defect of the code or of the interpreter), within
 //! 1e-12 relative for LREAL. It also runs the [`IdealController`] (the
@@ -126,6 +127,8 @@ pub enum Observed {
     UValve,
     /// 0-based state index in the code's order.
     State(usize),
+    /// The prefilter's state r_f (blocks with a prefilter only).
+    FilteredReference,
 }
 
 impl Observed {
@@ -135,6 +138,7 @@ impl Observed {
             Observed::ULimited => "u_limited".to_string(),
             Observed::UValve => "u_valve".to_string(),
             Observed::State(i) => format!("x[{}]", i + 1),
+            Observed::FilteredReference => "r_f".to_string(),
         }
     }
 }
@@ -282,11 +286,17 @@ pub fn run_calls_against_reference<T: Element>(
     }
     let mut reference = ReferenceController::<T>::new(ir)?;
     let plant = *ir.plant_interface();
-    let mut ideal = IdealController::new(controller, ir.reset, &plant);
+    let prefilter = ir.prefilter().map(|p| p.design);
+    let fresh_ideal =
+        || IdealController::new(controller, ir.reset, &plant).with_prefilter(prefilter);
+    let mut ideal = fresh_ideal();
     let round = |v: f64| T::from_f64(v).to_f64();
     let n = ir.order();
     let mut observed = vec![Observed::U, Observed::ULimited, Observed::UValve];
     observed.extend((0..n).map(Observed::State));
+    if prefilter.is_some() {
+        observed.push(Observed::FilteredReference);
+    }
 
     let mut report = VerifyReport {
         element_type: T::TYPE,
@@ -322,7 +332,7 @@ pub fn run_calls_against_reference<T: Element>(
         let steps = call.method.is_none_or(|m| m == 1);
         let ideal_out = match call.method {
             Some(0) => {
-                ideal = IdealController::new(controller, ir.reset, &plant);
+                ideal = fresh_ideal();
                 None
             }
             _ if steps => Some(ideal.step(&inputs)),
@@ -338,6 +348,9 @@ pub fn run_calls_against_reference<T: Element>(
                 Observed::ULimited => out.u_limited.to_f64(),
                 Observed::UValve => out.u_valve.to_f64(),
                 Observed::State(i) => reference.states().get(i).map_or(f64::NAN, |x| x.to_f64()),
+                Observed::FilteredReference => reference
+                    .filtered_reference()
+                    .map_or(f64::NAN, |r| r.to_f64()),
             };
             let value = block.read(what)?;
             let same_bits = match T::TYPE {
@@ -498,6 +511,7 @@ impl BlockUnderTest for InterpretedBlock<'_> {
             Observed::UValve => self.instance.get("u_valve"),
             Observed::State(i) if self.loops => self.instance.get_element("x", &[i as i64 + 1]),
             Observed::State(i) => self.instance.get(&format!("x_{}", i + 1)),
+            Observed::FilteredReference => self.instance.get("r_f"),
         }
         .map_err(|e| self.runtime_error(&e))?;
         self.number(value, &what.name())
@@ -686,6 +700,10 @@ mod tests {
                 Observed::ULimited => out.u_limited.to_f64(),
                 Observed::UValve => out.u_valve.to_f64(),
                 Observed::State(i) => self.block.states()[i].to_f64(),
+                Observed::FilteredReference => self
+                    .block
+                    .filtered_reference()
+                    .map_or(f64::NAN, |r| r.to_f64()),
             };
             let defective = self.defect_from.is_some_and(|k| self.calls > k) && what == Observed::U;
             // One unit in the last place of f32 (far above f64's).
@@ -1080,6 +1098,72 @@ mod interpreter_tests {
                 assert!(report.saturated_calls >= 50, "{report:?}");
             }
         }
+    }
+
+    /// With the reference prefilter on, the interpreted block is
+    /// equivalent to the reference in every option (its state r_f
+    /// compared after every call too), with and without a compensation;
+    /// a digit changed in its gain, or the prefilter left out of the
+    /// code, is found.
+    #[test]
+    fn prefiltered_blocks_are_equivalent_to_the_reference() {
+        use crate::codegen::PrefilterOptions;
+        let scenario = VerifyScenario::default();
+        let cases = [
+            (
+                "dense8",
+                fixtures::dense_stable(8, 81),
+                PlantInterface::default(),
+            ),
+            (
+                "modal1",
+                fixtures::modal(&[1], 82),
+                fixtures::valve_compensation(),
+            ),
+            (
+                "real1_pair1",
+                fixtures::modal(&[1, 2], 83),
+                fixtures::operating_point(),
+            ),
+        ];
+        for (name, k, plant) in &cases {
+            for options in option_matrix() {
+                let options = CodegenOptions {
+                    prefilter: PrefilterOptions::first_order(3.0 * k.ts),
+                    ..options
+                };
+                let code = generate(k, plant, &options, &meta()).expect("generates");
+                let report = verify(&code.st_source, k, plant, &options, &scenario)
+                    .unwrap_or_else(|e| panic!("{name} {}: {e}", option_tag(&options)));
+                assert!(
+                    report.passed(),
+                    "{name} {}: {report:?}",
+                    option_tag(&options)
+                );
+                if options.element_type == ElementType::Real {
+                    assert!(report.bit_identical);
+                }
+            }
+        }
+        let (_, k, plant) = &cases[0];
+        let options = CodegenOptions {
+            prefilter: PrefilterOptions::first_order(3.0 * k.ts),
+            ..CodegenOptions::default()
+        };
+        let code = generate(k, plant, &options, &meta()).expect("generates");
+        let corrupted = corrupt_after(&code.st_source, "PF_GAIN : REAL := ", 5);
+        match verify(&corrupted, k, plant, &options, &scenario) {
+            Err(CodegenError::NotEquivalent(report)) => {
+                let mismatch = report.first_mismatch.as_ref().expect("located");
+                assert_eq!(mismatch.variable, "r_f", "{mismatch:?}");
+            }
+            other => panic!("corrupted PF_GAIN passed: {other:?}"),
+        }
+        let unfiltered = generate(k, plant, &CodegenOptions::default(), &meta()).expect("plain");
+        assert!(matches!(
+            verify(&unfiltered.st_source, k, plant, &options, &scenario),
+            Err(CodegenError::Interpreter { .. } | CodegenError::NotEquivalent(_))
+        ));
     }
 
     /// A block generated without the compensation fails against the
