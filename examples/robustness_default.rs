@@ -54,6 +54,26 @@ fn main() -> anyhow::Result<()> {
         o.step_amplitudes_mm.len(),
         o.duration
     );
+    // Simulated seconds per valve over every test, for the per-run split.
+    let random = &o.random_reference;
+    let disturbance = &o.supply_disturbance;
+    let simulated_per_valve = controllers as f64
+        * (o.step_amplitudes_mm.len() as f64 * o.duration
+            + if random.enabled {
+                random.seeds_per_valve as f64 * random.duration
+            } else {
+                0.0
+            }
+            + if disturbance.enabled {
+                disturbance.duration
+            } else {
+                0.0
+            });
+    println!(
+        "  with the random reference ({}) and the supply disturbance ({}): {simulated_per_valve} s simulated per valve",
+        if random.enabled { "on" } else { "off" },
+        if disturbance.enabled { "on" } else { "off" },
+    );
 
     // Where the time of one run goes: the plant alone over a recorded
     // control sequence, against the whole run with the interpreted block.
@@ -76,9 +96,10 @@ fn main() -> anyhow::Result<()> {
         muplc::plant::simulate_open_loop(&mut valve, &duty)?;
     }
     let plant_per_run = plant_only.elapsed().as_secs_f64() / reps as f64;
-    let runs_per_valve = (runs / valves) as f64;
+    // In runs of the step's length.
+    let runs_per_valve = simulated_per_valve / o.duration;
     println!(
-        "one valve: {:.1} ms ({:.2} ms per run); plant alone {:.2} ms per run ({:.0}× real time), so the interpreter and the rest take {:.2} ms",
+        "one valve: {:.1} ms ({:.2} ms per step-long run); plant alone {:.2} ms per run ({:.0}× real time), so the interpreter and the rest take {:.2} ms",
         1e3 * per_valve,
         1e3 * per_valve / runs_per_valve,
         1e3 * plant_per_run,

@@ -531,14 +531,48 @@ fn run(global: Global, config_path: Option<&Path>) -> Result<(), Failure> {
         }
     };
     let outcome = data.and_then(|data| Ok(pipeline::run(&config, data, &mut bar)?));
+    // `[robustness] in_run`: the campaign on the shipped controller, after
+    // the design check; reported, not a gate for the PLC files.
+    let campaign = match &outcome {
+        Ok(run) if config.robustness.in_run => {
+            bar.stage("robustness campaign");
+            let mut input = muplc::robustness::input_from_run(&config, run)?;
+            input.controllers.retain(|c| c.shipped);
+            let campaign = muplc::robustness::Campaign::new(input)?;
+            let threads = std::thread::available_parallelism().map_or(1, usize::from);
+            let results = campaign_results(global, &campaign, None, threads);
+            let limits = muplc::robustness::effective_limits(
+                &config.robustness.limits,
+                &config.design_check,
+            );
+            let summary =
+                muplc::robustness::summarize(&results, &limits, config.robustness.worst_listed);
+            Some((summary, results))
+        }
+        _ => None,
+    };
     bar.stage("writing the outputs");
     bar.finish();
     let run = outcome?;
+    let reproduce = format!(
+        "muplc robustness {} --valve",
+        config_path.map_or_else(String::new, |p| p.display().to_string())
+    );
     // Every byte is computed before anything is written; the transaction
     // then replaces both directories or neither.
-    let report_files = muplc::report::build(&config, &run)
-        .context("building the report")
-        .map_err(failed)?;
+    let report_files = muplc::report::build_with_campaign(
+        &config,
+        &run,
+        campaign
+            .as_ref()
+            .map(|(summary, results)| muplc::report::RunCampaign {
+                summary,
+                results,
+                reproduce: &reproduce,
+            }),
+    )
+    .context("building the report")
+    .map_err(failed)?;
     let report = muplc::report::file_set(&report_dir, &config.hash(), report_files);
     let plc = plc_set(&plc_dir, &config, &run.code, &run.antiwindup.discrete)?;
     let plc_verdict = plc_gate(&config, &run.code, &run.design);
@@ -704,6 +738,19 @@ fn run(global: Global, config_path: Option<&Path>) -> Result<(), Failure> {
         );
         println!("verdict: {}", run.antiwindup.verdict.statement());
         print_design_check(&run.design);
+        if let Some((summary, _)) = &campaign {
+            for c in &summary.controllers {
+                println!(
+                    "robustness campaign ({}): {} of {} valves pass every step ({:.1} %); interpreted ST = Rust reference on {} of {} checked valves",
+                    c.name,
+                    c.valves_passed,
+                    summary.valves,
+                    100.0 * c.pass_rate,
+                    summary.reference.bit_identical,
+                    summary.reference.valves_checked
+                );
+            }
+        }
         println!(
             "code: {} multiplications per call; interpreter vs reference {} over {} calls; software in the loop {}",
             run.code.generated.cost.multiplies,
@@ -1400,21 +1447,7 @@ fn robustness(global: Global, args: &RobustnessArgs) -> Result<(), Failure> {
             print_valve(&campaign, k);
             return Ok(());
         }
-        let total = match shard {
-            Some(s) => s.valves(options.valves).len(),
-            None => options.valves,
-        };
-        let progress = if global.quiet {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
-        };
-        progress.set_style(
-            ProgressStyle::with_template("[{elapsed}] {bar:40} {pos}/{len} valves, ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        let results = campaign.results(shard, threads, &|done| progress.set_position(done as u64));
-        progress.finish_and_clear();
+        let results = campaign_results(global, &campaign, shard, threads);
         match (shard, claim) {
             (Some(s), _) => {
                 let path = args.output.clone().unwrap_or_else(|| {
@@ -1472,6 +1505,30 @@ fn robustness(global: Global, args: &RobustnessArgs) -> Result<(), Failure> {
                 .unwrap_or_else(|| "a valve or a run failed (see valves.csv)".to_string())
         )))
     }
+}
+
+/// The campaign (or one shard) on `threads` threads, with a progress bar
+/// and ETA on stderr unless quiet.
+fn campaign_results(
+    global: Global,
+    campaign: &muplc::robustness::Campaign,
+    shard: Option<muplc::robustness::Shard>,
+    threads: usize,
+) -> muplc::robustness::CampaignResults {
+    let valves = campaign.input().options.valves;
+    let total = shard.map_or(valves, |s| s.valves(valves).len());
+    let progress = if global.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
+    };
+    progress.set_style(
+        ProgressStyle::with_template("[{elapsed}] {bar:40} {pos}/{len} valves, ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let results = campaign.results(shard, threads, &|done| progress.set_position(done as u64));
+    progress.finish_and_clear();
+    results
 }
 
 /// Valve `k` of the campaign: its parameters and the figures of each step.

@@ -67,11 +67,6 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
 ///   and `hinf` takes a `GeneralizedPlant`.
 const KNOWN_CIRCLES: &[(&str, &[&str])] = &[
     ("", &["config", "error", "limits", "pipeline", "robustness"]),
-    // The `[robustness]` spreads are validated by drawing the valve at both
-    // ends of each spread (`options` → `sample`), and `sample` reads the
-    // spreads (`sample` → `options`); to be split by moving the validation
-    // of the ends to the module root.
-    ("robustness", &["options", "sample"]),
     (
         "lti",
         &[

@@ -14,11 +14,13 @@ use muplc::codegen::{
 };
 use muplc::config::Config;
 use muplc::plant::{
-    SimulationOptions, SpoolValve, SpoolValveParams, run_closed_loop, step_metrics, step_reference,
+    Plant, SimulationOptions, SpoolValve, SpoolValveParams, band_limited_random_reference,
+    run_closed_loop, step_metrics_in_band, step_reference,
 };
 use muplc::robustness::{
     Campaign, CampaignController, CampaignInput, CampaignResults, ParameterSpreads,
-    RobustnessOptions, Shard, Spread, merge, summarize,
+    RandomReferenceTest, RobustnessOptions, Shard, Spread, SupplyDisturbanceTest, merge,
+    summarize,
 };
 
 fn meta() -> GenerationMeta {
@@ -68,6 +70,16 @@ fn input(valves: usize, compensation: DeadbandCompensation) -> CampaignInput {
             step_amplitudes_mm: vec![0.5, 2.5],
             duration: 0.6,
             reference_check_every: 3,
+            random_reference: RandomReferenceTest {
+                duration: 1.5,
+                ..RandomReferenceTest::default()
+            },
+            supply_disturbance: SupplyDisturbanceTest {
+                enabled: true,
+                disturbance_time: 0.6,
+                duration: 1.2,
+                ..SupplyDisturbanceTest::default()
+            },
             ..RobustnessOptions::default()
         },
         controllers: vec![
@@ -112,6 +124,19 @@ fn results_do_not_depend_on_the_thread_count() {
             .flat_map(|v| &v.steps)
             .all(|s| s.figures.is_some())
     );
+    // The tests beyond the steps ran on every valve and controller, and
+    // their figures sit in the summary.
+    for v in &one.valves {
+        assert_eq!(v.tracking.len(), 2);
+        assert_eq!(v.disturbance.len(), 2);
+        assert!(v.tracking.iter().all(|t| t.figures.is_some()));
+        assert!(v.disturbance.iter().all(|d| d.figures.is_some()));
+    }
+    let summary = summarize(&one, &options.limits, 3);
+    for c in &summary.controllers {
+        assert_eq!(c.random_reference.as_ref().expect("ran").completed, 7);
+        assert_eq!(c.supply_disturbance.as_ref().expect("ran").completed, 7);
+    }
 }
 
 #[test]
@@ -225,7 +250,10 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
             compensation.apply(k.u_max),
         )
         .unwrap();
-        let nominal = step_metrics(&log, amplitude, options.step_time).unwrap();
+        // The campaign's settling band: 2 % of the step, widened to
+        // limits.min_settling_band_mm for small steps.
+        let band = (options.limits.min_settling_band_mm / amplitude).max(0.02);
+        let nominal = step_metrics_in_band(&log, amplitude, options.step_time, band).unwrap();
         for v in &results.valves {
             let step = v
                 .steps
@@ -250,6 +278,69 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
             let y: Vec<f32> = log.y.iter().map(|&y| y as f32).collect();
             assert_eq!(step.y, y, "valve {} at {amplitude} mm", v.index);
         }
+    }
+    // The random references: valve k tracks the reference of its own seed
+    // (drawn from the valve's seed), on the nominal valve.
+    let random = &options.random_reference;
+    for v in &results.valves {
+        let t = v
+            .tracking
+            .iter()
+            .find(|t| t.controller == 1)
+            .expect("tracking run");
+        assert_eq!(t.seed, muplc::robustness::sample::reference_seed(v.seed, 0));
+        let reference = band_limited_random_reference(
+            random.amplitude_mm,
+            random.bandwidth_hz,
+            random.duration,
+            0.01,
+            t.seed,
+        )
+        .unwrap();
+        let mut valve =
+            SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default()).unwrap();
+        let log = run_closed_loop(
+            &mut valve,
+            &mut ReferenceLoopController::<f32>::new(&ir).unwrap(),
+            &reference,
+            compensation.apply(k.u_min),
+            compensation.apply(k.u_max),
+        )
+        .unwrap();
+        let n = log.r.len() as f64;
+        let rms = (log.r.iter().zip(&log.y).map(|(r, y)| (r - y) * (r - y)).sum::<f64>() / n).sqrt();
+        let f = t.figures.as_ref().expect("completed");
+        assert_eq!(f.rms_error_mm.to_bits(), rms.to_bits(), "valve {}", v.index);
+    }
+    // The supply disturbance: the nominal valve whose supply drops at the
+    // disturbance sample, assembled here by advancing it sample by sample.
+    let d = &options.supply_disturbance;
+    let reference = step_reference(d.setpoint_mm, d.step_time, d.duration, 0.01).unwrap();
+    let mut valve =
+        SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default()).unwrap();
+    let mut block = ReferenceLoopController::<f32>::new(&ir).unwrap();
+    let (u_min, u_max) = (compensation.apply(k.u_min), compensation.apply(k.u_max));
+    let at = (d.disturbance_time / 0.01).round() as usize;
+    let mut y = Vec::new();
+    let mut u_previous = 0.0;
+    for (i, &r) in reference.iter().enumerate() {
+        let measured = valve.measure();
+        let u = muplc::plant::Controller::step(&mut block, r, measured, u_previous)
+            .clamp(u_min, u_max);
+        if i == at {
+            let p = SpoolValveParams::default().supply_pressure * (1.0 + d.relative_change);
+            valve.set_supply_pressure(p).unwrap();
+        }
+        valve.advance(u).unwrap();
+        y.push(measured as f32);
+        u_previous = u;
+    }
+    for v in &results.valves {
+        let run = v.disturbance.iter().find(|d| d.controller == 1).unwrap();
+        assert_eq!(run.y, y, "valve {}", v.index);
+        let f = run.figures.as_ref().expect("completed");
+        // 20 % less supply moves the held spool by far more than the noise.
+        assert!(f.peak_deviation_mm > 0.05, "{f:?}");
     }
     // With the default spread the same valves differ from the nominal one.
     let spread = Campaign::new(self::input(1, compensation)).unwrap();
@@ -308,10 +399,36 @@ fn config_errors_name_the_key() {
             "[robustness.limits]\nmax_settling_time = 0.0\n",
             "robustness.limits.max_settling_time",
         ),
+        (
+            "[robustness.limits]\nmin_settling_band_mm = -1.0\n",
+            "robustness.limits.min_settling_band_mm",
+        ),
         ("[robustness]\nduration = 0.1\n", "robustness.duration"),
         (
             "[robustness]\nstep_amplitudes_mm = []\n",
             "robustness.step_amplitudes_mm",
+        ),
+        (
+            "[robustness.random_reference]\nseeds_per_valve = 0\n",
+            "robustness.random_reference.seeds_per_valve",
+        ),
+        (
+            "[robustness.random_reference]\nbandwidth_hz = 80.0\n",
+            "robustness.random_reference.bandwidth_hz",
+        ),
+        (
+            "[robustness.supply_disturbance]\ndisturbance_time = 0.1\n",
+            "robustness.supply_disturbance.disturbance_time",
+        ),
+        (
+            "[robustness.supply_disturbance]\nduration = 1.0\n",
+            "robustness.supply_disturbance.duration",
+        ),
+        // An 85 % sag at the low end of the supply spread (13.5 bar − 10 %)
+        // falls below a 2 bar tank pressure.
+        (
+            "[plant]\ntank_pressure = 200000.0\n[robustness.supply_disturbance]\nenabled = true\nrelative_change = -0.85\n",
+            "robustness.supply_disturbance.relative_change",
         ),
     ];
     for (text, key) in cases {
@@ -480,4 +597,83 @@ fn the_command_runs_shards_merges_and_reruns_a_valve() {
         stderr.contains("bad.toml") && stderr.contains("robustness.parameters.supply_pressure"),
         "{stderr}"
     );
+}
+
+#[test]
+fn a_disturbance_of_zero_is_the_step_run_and_a_sag_acts_from_its_sample_on() {
+    // The disturbance run with no change of supply is the plain setpoint
+    // step, bit for bit: the wrapper adds nothing else. With a sag the
+    // position is the same up to the disturbance sample and differs after.
+    let mut base = input(1, DeadbandCompensation::default());
+    base.options.step_amplitudes_mm = vec![1.5];
+    base.options.duration = 1.2;
+    base.options.random_reference.enabled = false;
+    let d = base.options.supply_disturbance.clone();
+    let mut zero = base.clone();
+    zero.options.supply_disturbance.relative_change = 0.0;
+    let zero = Campaign::new(zero).unwrap().run_valve(0);
+    for c in 0..2 {
+        let step = zero.steps.iter().find(|s| s.controller == c).unwrap();
+        let run = zero.disturbance.iter().find(|r| r.controller == c).unwrap();
+        assert_eq!(run.y, step.y, "controller {c}");
+        let f = run.figures.as_ref().unwrap();
+        assert_eq!(f.recovery_time, Some(0.0), "{f:?}");
+        assert!(f.peak_deviation_mm < 0.05, "{f:?}");
+    }
+    assert!(zero.tracking.is_empty());
+    let sag = Campaign::new(base).unwrap().run_valve(0);
+    let at = (d.disturbance_time / 0.01).round() as usize;
+    for c in 0..2 {
+        let run = sag.disturbance.iter().find(|r| r.controller == c).unwrap();
+        let quiet = zero.disturbance.iter().find(|r| r.controller == c).unwrap();
+        // y[at] is measured before the supply changes over sample `at`.
+        assert_eq!(run.y[..=at], quiet.y[..=at], "controller {c}");
+        assert_ne!(run.y[at + 1..], quiet.y[at + 1..], "controller {c}");
+        let f = run.figures.as_ref().unwrap();
+        assert!(f.peak_deviation_mm > 0.05, "controller {c}: {f:?}");
+        // The integral action brings the spool back.
+        assert!(f.recovery_time.is_some_and(|t| t < 0.9), "controller {c}: {f:?}");
+    }
+}
+
+#[test]
+fn run_includes_the_campaign_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = "name = \"ir\"\n[robustness]\nin_run = true\nvalves = 2\nstep_amplitudes_mm = [2.5]\nduration = 0.5\nreference_check_every = 1\n[robustness.random_reference]\nduration = 1.5\n[robustness.supply_disturbance]\nenabled = true\ndisturbance_time = 0.5\nduration = 1.0\n";
+    std::fs::write(dir.path().join("ir.toml"), config).unwrap();
+    let out = muplc(dir.path()).args(["run", "ir.toml"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("robustness campaign (anti-windup): ")
+            && stdout.contains("on 2 of 2 checked valves"),
+        "{stdout}"
+    );
+    let report = dir.path().join("muplc-out/ir");
+    let summary: muplc::robustness::RobustnessSummary = serde_json::from_slice(
+        &std::fs::read(report.join("robustness/robustness.json")).unwrap(),
+    )
+    .unwrap();
+    // The shipped controller only, with every test.
+    assert_eq!(summary.controllers.len(), 1);
+    assert!(summary.controllers[0].shipped);
+    assert!(summary.controllers[0].random_reference.is_some());
+    assert!(summary.controllers[0].supply_disturbance.is_some());
+    assert!(summary.verified());
+    for file in ["valves.csv", "tests.csv", "figures/envelope.svg", "figures/disturbance.svg"] {
+        assert!(report.join("robustness").join(file).is_file(), "{file}");
+    }
+    let html = String::from_utf8(std::fs::read(report.join("index.html")).unwrap()).unwrap();
+    assert!(
+        html.contains("Robustness campaign")
+            && html.contains("robustness/figures/envelope.svg")
+            && html.contains("Supply disturbance"),
+        "index.html lacks the campaign"
+    );
+    // The PLC files are written (the pass rate does not gate them).
+    assert!(dir.path().join("plc-out/ir/mu_controller.st").is_file());
 }

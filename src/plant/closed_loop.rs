@@ -130,6 +130,25 @@ pub fn step_metrics(
     amplitude: f64,
     t_step: f64,
 ) -> Result<StepMetrics, PlantError> {
+    step_metrics_in_band(log, amplitude, t_step, 0.02)
+}
+
+/// [`step_metrics`] with the settling band ± `band` (a fraction of the
+/// amplitude; [`step_metrics`] uses 2 %) instead of ±2 %: for a measured
+/// output whose ripple and noise exceed 2 % of a small step.
+pub fn step_metrics_in_band(
+    log: &ClosedLoopLog,
+    amplitude: f64,
+    t_step: f64,
+    band: f64,
+) -> Result<StepMetrics, PlantError> {
+    if !(band.is_finite() && band > 0.0) {
+        return Err(PlantError::InvalidExperiment {
+            field: "settling band",
+            value: band,
+            reason: "must be finite and positive",
+        });
+    }
     if !(amplitude.is_finite() && amplitude != 0.0) {
         return Err(PlantError::InvalidExperiment {
             field: "amplitude",
@@ -168,7 +187,7 @@ pub fn step_metrics(
     // and for at least a tenth of the record after the step (a response
     // that enters the band only in its last samples has not been seen to
     // settle).
-    let last_outside = (0..n).rev().find(|&k| (z[k] - 1.0).abs() > 0.02);
+    let last_outside = (0..n).rev().find(|&k| (z[k] - 1.0).abs() > band);
     let settled_from = match last_outside {
         None => Some(0),
         Some(k) if n - (k + 1) >= (n / 10).max(1) => Some(k + 1),

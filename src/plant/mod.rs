@@ -129,7 +129,9 @@ mod sine_dwell;
 #[cfg(test)]
 mod tests;
 
-pub use closed_loop::{ClosedLoopLog, Controller, StepMetrics, run_closed_loop, step_metrics};
+pub use closed_loop::{
+    ClosedLoopLog, Controller, StepMetrics, run_closed_loop, step_metrics, step_metrics_in_band,
+};
 pub use compensated::{CompensatedPlant, DEADBAND_POSITION_FRACTION, measured_deadband};
 pub use excitation::{
     AmplitudeRecord, ExperimentConfig, band_limited_random_reference, chirp_with_noise,

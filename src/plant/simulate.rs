@@ -409,6 +409,25 @@ impl SpoolValve {
         self.cavitated[1] += b;
     }
 
+    /// Changes the pilot supply pressure from now on, the state kept: a
+    /// supply that sags or recovers during a run (a disturbance input).
+    /// The integrator keeps the error scales it was built with, so the
+    /// change does not also change how accurately the run is computed.
+    /// [`Plant::reset`] keeps the pressure in force (and
+    /// [`SpoolValve::params`] reports it): a caller that wants the former
+    /// one back sets it again. The error names the parameter if the
+    /// pressure is not a valid supply.
+    pub fn set_supply_pressure(&mut self, pressure: f64) -> Result<(), PlantError> {
+        let params = SpoolValveParams {
+            supply_pressure: pressure,
+            ..self.params.clone()
+        };
+        params.validate()?;
+        self.model = Model::new(&params);
+        self.params = params;
+        Ok(())
+    }
+
     /// Flows through the micro valves in the current state.
     pub fn flows(&self) -> super::model::ChamberFlows {
         self.model.flows(&self.state)

@@ -977,6 +977,25 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
 
 /// All files of the report of `run`, in memory.
 pub fn build(config: &Config, run: &Run) -> Result<Vec<ReportFile>, ReportError> {
+    build_with_campaign(config, run, None)
+}
+
+/// A robustness campaign that `muplc run` ran (`[robustness] in_run`): its
+/// summary, results and the command that re-runs one valve.
+pub struct RunCampaign<'a> {
+    pub summary: &'a crate::robustness::RobustnessSummary,
+    pub results: &'a crate::robustness::CampaignResults,
+    pub reproduce: &'a str,
+}
+
+/// [`build`], with the campaign's files under `robustness/` and its
+/// section and notes in index.html when `campaign` is given; report.json
+/// and every other file are the same as without it.
+pub fn build_with_campaign(
+    config: &Config,
+    run: &Run,
+    campaign: Option<RunCampaign<'_>>,
+) -> Result<Vec<ReportFile>, ReportError> {
     let report = summarize(config, run);
     let mut files = Vec::new();
     let json =
@@ -1000,9 +1019,16 @@ pub fn build(config: &Config, run: &Run) -> Result<Vec<ReportFile>, ReportError>
             contents: trace_csv(trace),
         });
     }
-    let html = index_page(&report, &listed)
-        .html()
-        .map_err(|e| ReportError::Html(e.to_string()))?;
+    let mut page = index_page(&report, &listed);
+    if let Some(c) = campaign {
+        let (campaign_files, section) =
+            robustness::files_and_section(c.summary, c.results, c.reproduce, "robustness/")?;
+        files.extend(campaign_files);
+        page.notes.push(robustness::pass_note(c.summary));
+        page.notes.push(robustness::reference_note(c.summary));
+        page.sections.push(section);
+    }
+    let html = page.html().map_err(|e| ReportError::Html(e.to_string()))?;
     files.push(ReportFile {
         path: PathBuf::from("index.html"),
         contents: html.into_bytes(),

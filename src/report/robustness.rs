@@ -8,7 +8,10 @@ use std::path::PathBuf;
 use super::html::{FigureRef, IndexPage, Note, Section, Table};
 use super::plot::{self, Figure, Panel, Scale, Series};
 use super::{ReportError, ReportFile, f};
-use crate::robustness::summary::{METRICS, envelope, metrics};
+use crate::robustness::summary::{
+    DISTURBANCE_METRICS, METRICS, Percentiles, TRACKING_METRICS, TestSummary,
+    disturbance_envelope, disturbance_metrics, envelope, metrics, tracking_metrics,
+};
 use crate::robustness::{CampaignResults, RobustnessSummary};
 
 /// The envelope of the step responses per controller: P5–P95 dashed,
@@ -46,6 +49,40 @@ pub fn envelope_figure(results: &CampaignResults) -> Figure {
     );
     figure.panel_height = 380;
     figure
+}
+
+/// The envelope of the supply-disturbance runs, one panel per controller
+/// (`None` if the test did not run).
+pub fn disturbance_figure(results: &CampaignResults) -> Option<Figure> {
+    let h = &results.header;
+    let test = h.supply_disturbance.as_ref()?;
+    let panels = (0..h.controllers.len())
+        .map(|c| {
+            let (p5, p50, p95) = disturbance_envelope(results, c);
+            let t: Vec<f64> = (0..p50.len()).map(|i| i as f64 * h.ts).collect();
+            Panel::new(
+                "time (s)",
+                &format!("spool position, {} (mm)", h.controllers[c].name),
+                Scale::Linear,
+                Scale::Linear,
+            )
+            .with(Series::line("median", &t, &p50, 0))
+            .with(Series::dashed("P5", &t, &p5, 0))
+            .with(Series::dashed("P95", &t, &p95, 0))
+        })
+        .collect();
+    let mut figure = Figure::new(
+        &format!(
+            "Supply {:+.0} % at {} s, holding {} mm, over {} valves: median and P5–P95",
+            100.0 * test.relative_change,
+            test.disturbance_time,
+            test.setpoint_mm,
+            results.valves.len()
+        ),
+        panels,
+    );
+    figure.panel_height = 320;
+    Some(figure)
 }
 
 /// Bins of a histogram: `bins` equal bins over [min, max] of the finite
@@ -173,6 +210,77 @@ pub fn valves_csv(results: &CampaignResults) -> Vec<u8> {
     out.into_bytes()
 }
 
+/// Every random-reference and supply-disturbance run as CSV (`test` is
+/// `random_reference` with the reference's index and seed, or
+/// `supply_disturbance`); the valve's parameters are in valves.csv.
+pub fn tests_csv(results: &CampaignResults) -> Vec<u8> {
+    let h = &results.header;
+    let cell = |v: Option<f64>| v.map_or("inf".to_string(), |x| format!("{x:e}"));
+    let failure = |f: &Option<String>| {
+        f.as_ref()
+            .map_or(String::new(), |f| format!("\"{}\"", f.replace('"', "'")))
+    };
+    let mut out = String::from("valve,controller,test,reference,reference_seed");
+    for (key, _) in TRACKING_METRICS.iter().chain(&DISTURBANCE_METRICS) {
+        out.push_str(&format!(",{}", key));
+    }
+    out.push_str(",failure\n");
+    let blank_tracking = ",".repeat(TRACKING_METRICS.len());
+    let blank_disturbance = ",".repeat(DISTURBANCE_METRICS.len());
+    for v in &results.valves {
+        for r in &v.tracking {
+            out.push_str(&format!(
+                "{},{},random_reference,{},{}",
+                v.index, h.controllers[r.controller].name, r.realization, r.seed
+            ));
+            match tracking_metrics(r) {
+                Some(row) => row.iter().for_each(|(_, x)| out.push_str(&format!(",{}", cell(*x)))),
+                None => out.push_str(&blank_tracking),
+            }
+            out.push_str(&format!("{blank_disturbance},{}\n", failure(&r.failure)));
+        }
+        for d in &v.disturbance {
+            out.push_str(&format!(
+                "{},{},supply_disturbance,,{blank_tracking}",
+                v.index, h.controllers[d.controller].name
+            ));
+            match disturbance_metrics(d) {
+                Some(row) => row.iter().for_each(|(_, x)| out.push_str(&format!(",{}", cell(*x)))),
+                None => out.push_str(&blank_disturbance),
+            }
+            out.push_str(&format!(",{}\n", failure(&d.failure)));
+        }
+    }
+    out.into_bytes()
+}
+
+/// "P50 / P95 / max" of a percentile row (∞ where not reached).
+fn percentile_cell(p: &Percentiles) -> String {
+    let cell = |v: Option<f64>| v.map_or("∞".to_string(), |x| f(x, 3));
+    format!("{} / {} / {}", cell(p.p50), cell(p.p95), cell(p.max))
+}
+
+/// One row per controller of a test beyond the steps.
+fn test_table<'a>(
+    title: &str,
+    keys: &[(&str, &str)],
+    rows: impl Iterator<Item = (String, &'a TestSummary)>,
+) -> Table {
+    let labels: Vec<String> = keys
+        .iter()
+        .map(|(_, label)| format!("{label} P50 / P95 / max"))
+        .collect();
+    let mut header = vec!["controller", "runs", "failed"];
+    header.extend(labels.iter().map(String::as_str));
+    let mut table = Table::new(title, &header);
+    for (name, t) in rows {
+        let mut row = vec![name, t.completed.to_string(), t.failed.to_string()];
+        row.extend(t.percentiles.iter().map(percentile_cell));
+        table = table.row(row);
+    }
+    table
+}
+
 /// The campaign's section of index.html.
 pub fn section(summary: &RobustnessSummary, figures: Vec<FigureRef>, reproduce: &str) -> Section {
     let l = &summary.limits;
@@ -200,10 +308,7 @@ pub fn section(summary: &RobustnessSummary, figures: Vec<FigureRef>, reproduce: 
                 f(a.amplitude_mm, 2),
                 format!("{:.1} %", 100.0 * a.pass_rate),
             ];
-            row.extend(a.percentiles.iter().map(|p| {
-                let cell = |v: Option<f64>| v.map_or("∞".to_string(), |x| f(x, 3));
-                format!("{} / {} / {}", cell(p.p50), cell(p.p95), cell(p.max))
-            }));
+            row.extend(a.percentiles.iter().map(percentile_cell));
             table = table.row(row);
         }
         tables.push(table);
@@ -241,6 +346,40 @@ pub fn section(summary: &RobustnessSummary, figures: Vec<FigureRef>, reproduce: 
         worst = worst.row(row);
     }
     tables.push(worst);
+    let named = |c: &crate::robustness::summary::ControllerSummary| {
+        format!("{}{}", c.name, if c.shipped { " (shipped)" } else { "" })
+    };
+    let mut paragraphs = Vec::new();
+    let random: Vec<_> = summary
+        .controllers
+        .iter()
+        .filter_map(|c| c.random_reference.as_ref().map(|t| (named(c), t)))
+        .collect();
+    if !random.is_empty() {
+        paragraphs.push(
+            "Random reference: each controller tracks band-limited random references ([robustness.random_reference]); the error is r − y over the whole run. These figures, like the disturbance's, do not enter the pass rate.".to_string(),
+        );
+        tables.push(test_table(
+            "Random reference: tracking over the valves",
+            &TRACKING_METRICS,
+            random.into_iter(),
+        ));
+    }
+    let disturbance: Vec<_> = summary
+        .controllers
+        .iter()
+        .filter_map(|c| c.supply_disturbance.as_ref().map(|t| (named(c), t)))
+        .collect();
+    if !disturbance.is_empty() {
+        paragraphs.push(
+            "Supply disturbance: the loop holds its setpoint and the pilot supply changes in one sample ([robustness.supply_disturbance]); the deviation is measured from the mean position over the 0.1 s before, and the loop has recovered once it stays within the recovery band (∞: not by the end of the run).".to_string(),
+        );
+        tables.push(test_table(
+            "Supply disturbance: rejection over the valves",
+            &DISTURBANCE_METRICS,
+            disturbance.into_iter(),
+        ));
+    }
     Section {
         title: "Robustness campaign".to_string(),
         paragraphs: vec![
@@ -249,19 +388,113 @@ pub fn section(summary: &RobustnessSummary, figures: Vec<FigureRef>, reproduce: 
                 summary.valves, summary.seed
             ),
             format!(
-                "A step passes with overshoot ≤ {} %, 2 % settling ≤ {} s, |steady-state error| ≤ {} mm and a final peak-to-peak ≤ {} mm.",
+                "A step passes with overshoot ≤ {} %, settled within the run into ± the larger of 2 % and {} mm{}, |steady-state error| ≤ {} mm and a final peak-to-peak ≤ {} mm.",
                 l.max_overshoot_percent,
-                l.max_settling_time,
+                l.min_settling_band_mm,
+                l.max_settling_time
+                    .map_or(String::new(), |t| format!(" by {t} s after the step")),
                 l.max_steady_state_error_mm,
                 l.max_limit_cycle_mm
             ),
             format!(
-                "The Rust f32 reference ran beside the interpreted block on {} valves: {} bit-identical.",
+                "The Rust f32 reference ran beside the interpreted block on every run of {} valves: {} bit-identical.",
                 summary.reference.valves_checked, summary.reference.bit_identical
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(paragraphs)
+        .collect(),
         tables,
         figures,
+    }
+}
+
+/// The campaign's files without index.html, under `prefix` (empty for
+/// the campaign's own report, `robustness/` inside a run's), and its
+/// section of an index page whose figures are referred to from there.
+pub fn files_and_section(
+    summary: &RobustnessSummary,
+    results: &CampaignResults,
+    reproduce: &str,
+    prefix: &str,
+) -> Result<(Vec<ReportFile>, Section), ReportError> {
+    let mut files = vec![ReportFile {
+        path: PathBuf::from(format!("{prefix}robustness.json")),
+        contents: serde_json::to_string_pretty(summary)
+            .map_err(|e| ReportError::Json(e.to_string()))?
+            .into_bytes(),
+    }];
+    files.push(ReportFile {
+        path: PathBuf::from(format!("{prefix}valves.csv")),
+        contents: valves_csv(results),
+    });
+    let h = &results.header;
+    if h.random_reference.is_some() || h.supply_disturbance.is_some() {
+        files.push(ReportFile {
+            path: PathBuf::from(format!("{prefix}tests.csv")),
+            contents: tests_csv(results),
+        });
+    }
+    let mut figures = vec![
+        (
+            "envelope.svg",
+            "Step responses over the valves: median (solid) and P5–P95 (dashed) per amplitude",
+            envelope_figure(results),
+        ),
+        (
+            "histograms.svg",
+            "Histograms of each metric over the valves, the shipped controller",
+            histogram_figure(results),
+        ),
+    ];
+    if let Some(figure) = disturbance_figure(results) {
+        figures.push((
+            "disturbance.svg",
+            "The supply disturbance over the valves: median (solid) and P5–P95 (dashed)",
+            figure,
+        ));
+    }
+    let mut refs = Vec::new();
+    for (name, caption, figure) in figures {
+        let path = format!("{prefix}figures/{name}");
+        files.push(ReportFile {
+            path: PathBuf::from(&path),
+            contents: plot::render_svg(&figure)?.into_bytes(),
+        });
+        refs.push(FigureRef {
+            file: path,
+            caption: caption.to_string(),
+        });
+    }
+    Ok((files, section(summary, refs, reproduce)))
+}
+
+/// The note of the campaign on an index page: the shipped controller's
+/// pass rate (marked failed unless every valve passes).
+pub fn pass_note(summary: &RobustnessSummary) -> Note {
+    let shipped = summary.controllers.iter().find(|c| c.shipped);
+    Note {
+        text: match shipped {
+            Some(c) => format!(
+                "robustness campaign, shipped controller ({}): {:.1} % of {} valves pass every step",
+                c.name,
+                100.0 * c.pass_rate,
+                summary.valves
+            ),
+            None => "robustness campaign: no shipped controller".to_string(),
+        },
+        failed: shipped.is_none_or(|c| c.valves_passed < summary.valves),
+    }
+}
+
+/// The note of the reference check on an index page.
+pub fn reference_note(summary: &RobustnessSummary) -> Note {
+    Note {
+        text: format!(
+            "interpreted ST = Rust reference on {} of {} checked valves",
+            summary.reference.bit_identical, summary.reference.valves_checked
+        ),
+        failed: !summary.verified(),
     }
 }
 
@@ -273,40 +506,7 @@ pub fn build(
     title: &str,
     reproduce: &str,
 ) -> Result<Vec<ReportFile>, ReportError> {
-    let mut files = vec![ReportFile {
-        path: PathBuf::from("robustness.json"),
-        contents: serde_json::to_string_pretty(summary)
-            .map_err(|e| ReportError::Json(e.to_string()))?
-            .into_bytes(),
-    }];
-    files.push(ReportFile {
-        path: PathBuf::from("valves.csv"),
-        contents: valves_csv(results),
-    });
-    let mut refs = Vec::new();
-    for (name, caption, figure) in [
-        (
-            "envelope.svg",
-            "Step responses over the valves: median (solid) and P5–P95 (dashed) per amplitude",
-            envelope_figure(results),
-        ),
-        (
-            "histograms.svg",
-            "Histograms of each metric over the valves, the shipped controller",
-            histogram_figure(results),
-        ),
-    ] {
-        let path = format!("figures/{name}");
-        files.push(ReportFile {
-            path: PathBuf::from(&path),
-            contents: plot::render_svg(&figure)?.into_bytes(),
-        });
-        refs.push(FigureRef {
-            file: path,
-            caption: caption.to_string(),
-        });
-    }
-    let shipped = summary.controllers.iter().find(|c| c.shipped);
+    let (mut files, section) = files_and_section(summary, results, reproduce, "")?;
     let page = IndexPage {
         title: title.to_string(),
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -315,27 +515,8 @@ pub fn build(
             ("valves".to_string(), summary.valves.to_string()),
             ("seed".to_string(), summary.seed.to_string()),
         ],
-        notes: vec![
-            Note {
-                text: match shipped {
-                    Some(c) => format!(
-                        "shipped controller ({}): {:.1} % of the valves pass every step",
-                        c.name,
-                        100.0 * c.pass_rate
-                    ),
-                    None => "no shipped controller".to_string(),
-                },
-                failed: shipped.is_none_or(|c| c.valves_passed < summary.valves),
-            },
-            Note {
-                text: format!(
-                    "interpreted ST = Rust reference on {} of {} checked valves",
-                    summary.reference.bit_identical, summary.reference.valves_checked
-                ),
-                failed: !summary.verified(),
-            },
-        ],
-        sections: vec![section(summary, refs, reproduce)],
+        notes: vec![pass_note(summary), reference_note(summary)],
+        sections: vec![section],
     };
     files.push(ReportFile {
         path: PathBuf::from("index.html"),

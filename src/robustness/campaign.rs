@@ -19,9 +19,10 @@ use crate::codegen::PlantInterface;
 use crate::codegen::ir::ControllerIr;
 use crate::codegen::verify::{InterpretedLoopController, ReferenceLoopController};
 use crate::codegen::{CodegenError, ElementType};
+use super::options::{PRE_DISTURBANCE_WINDOW, RandomReferenceTest, SupplyDisturbanceTest};
 use crate::plant::{
-    ClosedLoopLog, Controller, PlantError, SimulationOptions, SpoolValve, SpoolValveParams,
-    step_metrics, step_reference,
+    ClosedLoopLog, Controller, Plant, PlantError, SimulationOptions, SpoolValve, SpoolValveParams,
+    band_limited_random_reference, step_metrics_in_band, step_reference,
 };
 
 /// One controller of the campaign with its generated ST.
@@ -73,6 +74,12 @@ pub struct CampaignHeader {
     pub step_time: f64,
     pub ts: f64,
     pub controllers: Vec<ControllerInfo>,
+    /// The random-reference test, if it ran.
+    #[serde(default)]
+    pub random_reference: Option<RandomReferenceTest>,
+    /// The supply-disturbance test, if it ran.
+    #[serde(default)]
+    pub supply_disturbance: Option<SupplyDisturbanceTest>,
 }
 
 /// Shard `index` (1-based) of `count`: valves k with k mod count = index − 1.
@@ -122,6 +129,60 @@ pub struct StepOutcome {
     pub y: Vec<f32>,
 }
 
+/// Figures of one controller on one random reference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrackingFigures {
+    /// √(mean (r − y)²) over the run (mm).
+    pub rms_error_mm: f64,
+    /// max |r − y| over the run (mm).
+    pub peak_error_mm: f64,
+    /// Fraction of samples with u beyond its limits.
+    pub saturated_fraction: f64,
+    /// max |u| before the limits.
+    pub peak_abs_u: f64,
+}
+
+/// One controller on one random reference of one valve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrackingOutcome {
+    /// Index into the header's controllers.
+    pub controller: usize,
+    /// Which of the valve's references (0-based).
+    pub realization: usize,
+    /// The seed of the reference's white noise ([`sample::reference_seed`]).
+    pub seed: u64,
+    /// `None` if the run failed (see `failure`).
+    pub figures: Option<TrackingFigures>,
+    pub failure: Option<String>,
+}
+
+/// Figures of one controller on the supply-pressure disturbance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DisturbanceFigures {
+    /// max |y − ȳ| after the disturbance, ȳ the mean position over the
+    /// window before it (mm).
+    pub peak_deviation_mm: f64,
+    /// Time from the disturbance after which |y − ȳ| stays within the
+    /// recovery band (s); `None` if it is outside during the last tenth of
+    /// the record after the disturbance.
+    pub recovery_time: Option<f64>,
+    /// Fraction of the samples after the disturbance with u beyond its
+    /// limits.
+    pub saturated_fraction: f64,
+}
+
+/// One controller on the supply-pressure disturbance of one valve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DisturbanceOutcome {
+    /// Index into the header's controllers.
+    pub controller: usize,
+    /// `None` if the run failed (see `failure`).
+    pub figures: Option<DisturbanceFigures>,
+    pub failure: Option<String>,
+    /// The measured position (mm) per sample, for the envelope figure.
+    pub y: Vec<f32>,
+}
+
 /// The Rust f32/f64 reference next to the interpreted shipped block.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceCheck {
@@ -148,6 +209,16 @@ pub struct ValveResult {
     pub parameters: Vec<ParameterValue>,
     /// Controller-major, amplitudes in order.
     pub steps: Vec<StepOutcome>,
+    /// The random-reference runs, controller-major, references in order
+    /// (empty when the test is off).
+    #[serde(default)]
+    pub tracking: Vec<TrackingOutcome>,
+    /// The supply-disturbance runs, one per controller (empty when the
+    /// test is off).
+    #[serde(default)]
+    pub disturbance: Vec<DisturbanceOutcome>,
+    /// The Rust reference beside the interpreted shipped block on every
+    /// run of this valve (steps, random references, disturbance).
     pub reference_check: Option<ReferenceCheck>,
     /// The valve could not be built (its parameters failed the plant's
     /// checks).
@@ -193,10 +264,11 @@ fn parameter_values(draw: &ValveDraw) -> Vec<ParameterValue> {
 
 /// The closed loop of every campaign run: `controller` (a block that
 /// returns its u_valve, the dead-band compensation applied by the block
-/// itself) on the raw `valve`, from rest, by the software-in-the-loop
-/// runner. The one place where the campaign connects a block to the valve.
+/// itself) on the raw `valve` (a [`SpoolValve`], or one whose supply
+/// changes during the run), from rest, by the software-in-the-loop runner.
+/// The one place where the campaign connects a block to the valve.
 pub fn closed_loop(
-    valve: &mut SpoolValve,
+    valve: &mut dyn Plant,
     controller: &mut dyn Controller,
     interface: &PlantInterface,
     reference: &[f64],
@@ -253,6 +325,14 @@ impl Campaign {
             step_amplitudes_mm: o.step_amplitudes_mm.clone(),
             step_time: o.step_time,
             ts: input.simulation.ts,
+            random_reference: o
+                .random_reference
+                .enabled
+                .then(|| o.random_reference.clone()),
+            supply_disturbance: o
+                .supply_disturbance
+                .enabled
+                .then(|| o.supply_disturbance.clone()),
             controllers: input
                 .controllers
                 .iter()
@@ -287,8 +367,9 @@ impl Campaign {
         )
     }
 
-    /// Runs valve `index`: every controller on every step, and the
-    /// reference check where `reference_check_every` selects the valve.
+    /// Runs valve `index`: every controller on every step, random
+    /// reference and disturbance test, and the reference check where
+    /// `reference_check_every` selects the valve.
     pub fn run_valve(&self, index: usize) -> ValveResult {
         let draw = self.draw(index);
         let mut result = ValveResult {
@@ -296,6 +377,8 @@ impl Campaign {
             seed: draw.seed,
             parameters: parameter_values(&draw),
             steps: Vec::new(),
+            tracking: Vec::new(),
+            disturbance: Vec::new(),
             reference_check: None,
             failure: None,
         };
@@ -308,8 +391,9 @@ impl Campaign {
         };
         let o = &self.input.options;
         let every = o.reference_check_every;
-        let check = every > 0 && index.is_multiple_of(every);
+        let checked = every > 0 && index.is_multiple_of(every);
         let ts = draw.simulation.ts;
+        let mut check = None;
         for (c, (controller, compiled)) in self
             .input
             .controllers
@@ -317,30 +401,17 @@ impl Campaign {
             .zip(&self.compiled)
             .enumerate()
         {
+            let mut run = |plant: &mut dyn Plant, reference: &[f64], label: &str| {
+                let check = (checked && controller.shipped).then_some(&mut check);
+                self.checked_run(plant, controller, compiled, reference, check, label)
+            };
             for &amplitude in &o.step_amplitudes_mm {
                 let outcome = step_reference(amplitude, o.step_time, o.duration, ts)
                     .map_err(|e| e.to_string())
-                    .and_then(|reference| {
-                        let log =
-                            self.interpreted_run(&mut valve, controller, compiled, &reference)?;
-                        if check && controller.shipped {
-                            let rust = self
-                                .reference_run(&mut valve, controller, compiled, &reference)
-                                .map_err(|e| e.to_string())?;
-                            let check = compare_logs(&log, &rust, amplitude);
-                            let entry = result.reference_check.get_or_insert(ReferenceCheck {
-                                bit_identical: true,
-                                first_difference: None,
-                            });
-                            if let Err(difference) = check {
-                                entry.bit_identical = false;
-                                entry.first_difference.get_or_insert(difference);
-                            }
-                        }
-                        Ok(log)
-                    });
+                    .and_then(|r| run(&mut valve, &r, &format!("step {amplitude} mm")));
+                let band = o.limits.settling_band(amplitude);
                 result.steps.push(match outcome {
-                    Ok(log) => outcome_of(c, amplitude, o.step_time, log),
+                    Ok(log) => outcome_of(c, amplitude, o.step_time, band, log),
                     Err(failure) => StepOutcome {
                         controller: c,
                         amplitude_mm: amplitude,
@@ -352,14 +423,85 @@ impl Campaign {
                     },
                 });
             }
+            let random = &o.random_reference;
+            for realization in (0..random.seeds_per_valve).filter(|_| random.enabled) {
+                let seed = sample::reference_seed(draw.seed, realization);
+                let outcome = band_limited_random_reference(
+                    random.amplitude_mm,
+                    random.bandwidth_hz,
+                    random.duration,
+                    ts,
+                    seed,
+                )
+                .map_err(|e| e.to_string())
+                .and_then(|r| run(&mut valve, &r, &format!("random reference {realization}")));
+                let (figures, failure) = match outcome {
+                    Ok(log) => (Some(tracking_figures(log)), None),
+                    Err(failure) => (None, Some(failure)),
+                };
+                result.tracking.push(TrackingOutcome {
+                    controller: c,
+                    realization,
+                    seed,
+                    figures,
+                    failure,
+                });
+            }
+            let d = &o.supply_disturbance;
+            if d.enabled {
+                let outcome = step_reference(d.setpoint_mm, d.step_time, d.duration, ts)
+                    .map_err(|e| e.to_string())
+                    .and_then(|r| {
+                        let mut plant = SupplyStep::new(&mut valve, d).map_err(|e| e.to_string())?;
+                        run(&mut plant, &r, "supply disturbance")
+                    });
+                result.disturbance.push(match outcome {
+                    Ok(log) => disturbance_outcome(c, d, ts, log),
+                    Err(failure) => DisturbanceOutcome {
+                        controller: c,
+                        figures: None,
+                        failure: Some(failure),
+                        y: Vec::new(),
+                    },
+                });
+            }
         }
+        result.reference_check = check;
         result
+    }
+
+    /// The interpreted block around `plant`, and with `check` the Rust
+    /// reference too, its first difference kept in `check`.
+    fn checked_run(
+        &self,
+        plant: &mut dyn Plant,
+        controller: &CampaignController,
+        compiled: &Compiled,
+        reference: &[f64],
+        check: Option<&mut Option<ReferenceCheck>>,
+        label: &str,
+    ) -> Result<ClosedLoopLog, String> {
+        let log = self.interpreted_run(plant, controller, compiled, reference)?;
+        if let Some(check) = check {
+            let rust = self
+                .reference_run(plant, controller, compiled, reference)
+                .map_err(|e| e.to_string())?;
+            let entry = check.get_or_insert(ReferenceCheck {
+                bit_identical: true,
+                first_difference: None,
+            });
+            if let Err(difference) = compare_logs(&log, &rust, label) {
+                entry.bit_identical = false;
+                entry.first_difference.get_or_insert(difference);
+            }
+        }
+        Ok(log)
     }
 
     /// The generated ST in the interpreter around the valve.
     fn interpreted_run(
         &self,
-        valve: &mut SpoolValve,
+        valve: &mut dyn Plant,
         controller: &CampaignController,
         compiled: &Compiled,
         reference: &[f64],
@@ -387,7 +529,7 @@ impl Campaign {
     /// The Rust reference of the same block around the valve.
     fn reference_run(
         &self,
-        valve: &mut SpoolValve,
+        valve: &mut dyn Plant,
         controller: &CampaignController,
         compiled: &Compiled,
         reference: &[f64],
@@ -473,23 +615,18 @@ impl Campaign {
     }
 }
 
-/// The figures of one run ([`crate::antiwindup::evaluation`]'s metrics).
+/// The figures of one run ([`crate::antiwindup::evaluation`]'s metrics,
+/// settled into ± `band` of the amplitude: `PassLimits::settling_band`).
 fn outcome_of(
     controller: usize,
     amplitude: f64,
     step_time: f64,
+    band: f64,
     log: ClosedLoopLog,
 ) -> StepOutcome {
     let y: Vec<f32> = log.y.iter().map(|&v| v as f32).collect();
-    let metrics = step_metrics(&log, amplitude, step_time);
-    let trace = Trace {
-        label: String::new(),
-        t: log.t,
-        r: log.r,
-        y: log.y,
-        u: log.u,
-        u_sat: log.u_sat,
-    };
+    let metrics = step_metrics_in_band(&log, amplitude, step_time, band);
+    let trace = trace_of(log);
     let (figures, failure) = match metrics {
         Ok(m) => (
             Some(StepFigures {
@@ -514,11 +651,163 @@ fn outcome_of(
     }
 }
 
+/// The log as a [`Trace`], for its saturation and peak-|u| figures.
+fn trace_of(log: ClosedLoopLog) -> Trace {
+    Trace {
+        label: String::new(),
+        t: log.t,
+        r: log.r,
+        y: log.y,
+        u: log.u,
+        u_sat: log.u_sat,
+    }
+}
+
+/// The tracking figures of a random-reference run: the error r − y over
+/// the whole run (as the run's own random test,
+/// [`crate::antiwindup::evaluation`]).
+fn tracking_figures(log: ClosedLoopLog) -> TrackingFigures {
+    let trace = trace_of(log);
+    let n = trace.r.len().max(1) as f64;
+    let errors = trace.r.iter().zip(&trace.y).map(|(r, y)| r - y);
+    let (square, peak) = errors.fold((0.0f64, 0.0f64), |(s, p), e| (s + e * e, p.max(e.abs())));
+    TrackingFigures {
+        rms_error_mm: (square / n).sqrt(),
+        peak_error_mm: peak,
+        saturated_fraction: trace.saturated_fraction(),
+        peak_abs_u: trace.peak_abs_u(),
+    }
+}
+
+/// The sample at which the supply changes: the first at or after the
+/// disturbance time (it acts from that sample's start on).
+fn disturbance_sample(test: &SupplyDisturbanceTest, ts: f64) -> usize {
+    (test.disturbance_time / ts - 1e-9).ceil().max(0.0) as usize
+}
+
+/// The supply pressure after the disturbance of a valve whose supply is
+/// `supply`.
+pub fn disturbed_supply(supply: f64, test: &SupplyDisturbanceTest) -> f64 {
+    supply * (1.0 + test.relative_change)
+}
+
+/// A valve whose supply changes at the disturbance sample of `test`; the
+/// valve's own supply is restored on every reset and when this is dropped,
+/// so the valve's other runs do not see the disturbance.
+struct SupplyStep<'a> {
+    valve: &'a mut SpoolValve,
+    nominal: f64,
+    disturbed: f64,
+    at: usize,
+    sample: usize,
+}
+
+impl<'a> SupplyStep<'a> {
+    fn new(valve: &'a mut SpoolValve, test: &SupplyDisturbanceTest) -> Result<Self, PlantError> {
+        let nominal = valve.params().supply_pressure;
+        let disturbed = disturbed_supply(nominal, test);
+        // Both pressures checked now, so the switches below cannot fail.
+        valve.set_supply_pressure(disturbed)?;
+        valve.set_supply_pressure(nominal)?;
+        let at = disturbance_sample(test, valve.sample_time());
+        Ok(SupplyStep {
+            valve,
+            nominal,
+            disturbed,
+            at,
+            sample: 0,
+        })
+    }
+}
+
+impl Plant for SupplyStep<'_> {
+    fn reset(&mut self) {
+        // Checked valid in `new`.
+        let _ = self.valve.set_supply_pressure(self.nominal);
+        self.valve.reset();
+        self.sample = 0;
+    }
+
+    fn advance(&mut self, u_applied: f64) -> Result<(), PlantError> {
+        if self.sample == self.at {
+            self.valve.set_supply_pressure(self.disturbed)?;
+        }
+        self.sample += 1;
+        self.valve.advance(u_applied)
+    }
+
+    fn measure(&mut self) -> f64 {
+        self.valve.measure()
+    }
+
+    fn sample_time(&self) -> f64 {
+        self.valve.sample_time()
+    }
+}
+
+impl Drop for SupplyStep<'_> {
+    fn drop(&mut self) {
+        let _ = self.valve.set_supply_pressure(self.nominal);
+    }
+}
+
+/// The figures of a disturbance run (module docs of
+/// [`SupplyDisturbanceTest`]).
+fn disturbance_outcome(
+    controller: usize,
+    test: &SupplyDisturbanceTest,
+    ts: f64,
+    log: ClosedLoopLog,
+) -> DisturbanceOutcome {
+    let y: Vec<f32> = log.y.iter().map(|&v| v as f32).collect();
+    let at = disturbance_sample(test, ts).min(log.y.len());
+    let window = ((PRE_DISTURBANCE_WINDOW / ts).round() as usize).clamp(1, at.max(1));
+    let before = &log.y[at.saturating_sub(window)..at];
+    let after = &log.y[at..];
+    if before.is_empty() || after.is_empty() {
+        return DisturbanceOutcome {
+            controller,
+            figures: None,
+            failure: Some("the run ends before the disturbance".to_string()),
+            y,
+        };
+    }
+    let level = before.iter().sum::<f64>() / before.len() as f64;
+    let deviation: Vec<f64> = after.iter().map(|v| (v - level).abs()).collect();
+    let peak_deviation_mm = deviation.iter().fold(0.0f64, |m, d| m.max(*d));
+    // The last sample outside the band; recovered if that is before the
+    // last tenth of the record after the disturbance.
+    let last_outside = deviation.iter().rposition(|d| *d > test.recovery_band_mm);
+    let tail = (after.len() / 10).max(1);
+    let recovery_time = match last_outside {
+        None => Some(0.0),
+        Some(k) if k + tail < after.len() => Some((k + 1) as f64 * ts),
+        Some(_) => None,
+    };
+    let trace = trace_of(ClosedLoopLog {
+        t: log.t[at..].to_vec(),
+        r: log.r[at..].to_vec(),
+        y: after.to_vec(),
+        u: log.u[at..].to_vec(),
+        u_sat: log.u_sat[at..].to_vec(),
+    });
+    DisturbanceOutcome {
+        controller,
+        figures: Some(DisturbanceFigures {
+            peak_deviation_mm,
+            recovery_time,
+            saturated_fraction: trace.saturated_fraction(),
+        }),
+        failure: None,
+        y,
+    }
+}
+
 /// Bit-for-bit comparison of two runs' u and y.
-fn compare_logs(a: &ClosedLoopLog, b: &ClosedLoopLog, amplitude: f64) -> Result<(), String> {
+fn compare_logs(a: &ClosedLoopLog, b: &ClosedLoopLog, label: &str) -> Result<(), String> {
     if a.u.len() != b.u.len() {
         return Err(format!(
-            "step {amplitude} mm: {} samples interpreted, {} in the reference",
+            "{label}: {} samples interpreted, {} in the reference",
             a.u.len(),
             b.u.len()
         ));
@@ -530,7 +819,7 @@ fn compare_logs(a: &ClosedLoopLog, b: &ClosedLoopLog, amplitude: f64) -> Result<
             .position(|(p, q)| p.to_bits() != q.to_bits())
         {
             return Err(format!(
-                "step {amplitude} mm, sample {k}: {name} = {:e} interpreted, {:e} in the Rust reference",
+                "{label}, sample {k}: {name} = {:e} interpreted, {:e} in the Rust reference",
                 x[k], y[k]
             ));
         }

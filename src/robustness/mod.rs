@@ -54,12 +54,15 @@ pub use campaign::{
     Campaign, CampaignController, CampaignHeader, CampaignInput, CampaignResults, Shard,
     ValveResult, closed_loop, merge,
 };
-pub use options::{Distribution, ParameterSpreads, PassLimits, RobustnessOptions, Spread};
+pub use options::{
+    Distribution, ParameterSpreads, PassLimits, RandomReferenceTest, RobustnessOptions, Spread,
+    SupplyDisturbanceTest,
+};
 pub use summary::{RobustnessSummary, effective_limits, summarize};
 
 use crate::codegen::{CodegenError, GenerationMeta};
 use crate::config::Config;
-use crate::plant::PlantError;
+use crate::plant::{PlantError, SimulationOptions, SpoolValveParams};
 
 /// What went wrong in a campaign.
 #[derive(Debug, thiserror::Error)]
@@ -83,6 +86,67 @@ impl RobustnessError {
             self,
             RobustnessError::InvalidOption { .. } | RobustnessError::Merge(_)
         )
+    }
+}
+
+impl RobustnessOptions {
+    /// Checks every key, and that each spread keeps the plant valid at both
+    /// ends of its reach (with the supply disturbance applied there too);
+    /// the error names the key. (Here, not in `options`, because the ends
+    /// are checked by drawing them with `sample`, which reads `options`.)
+    pub fn validate(
+        &self,
+        plant: &SpoolValveParams,
+        sim: &SimulationOptions,
+    ) -> Result<(), RobustnessError> {
+        self.validate_keys(sim)?;
+        let bad = |key: &str, reason: String| {
+            Err(RobustnessError::InvalidOption {
+                key: key.to_string(),
+                reason,
+            })
+        };
+        for (name, spread) in self.parameters.entries() {
+            let key = format!("parameters.{name}");
+            // Both ends of the reach, this spread alone: a valve there must
+            // be a valid plant.
+            for z in [-spread.reach(), spread.reach()] {
+                let mut deviation = sample::Deviation::nominal();
+                deviation.set(name, z);
+                let (mut p, s) = sample::apply(&self.parameters, &deviation, plant, sim);
+                if name == "oil_temperature" {
+                    let t = options::NOMINAL_OIL_TEMPERATURE_C + spread.apply(0.0, z);
+                    let (lo, hi) = options::OIL_TEMPERATURE_RANGE_C;
+                    if !(lo..=hi).contains(&t) {
+                        return bad(
+                            &key,
+                            format!("reaches {t} °C: the viscosity law holds from {lo} to {hi} °C"),
+                        );
+                    }
+                }
+                let end = if z < 0.0 { "low" } else { "high" };
+                if let Err(e) = p.validate() {
+                    return bad(&key, format!("at the {end} end of its spread: {e}"));
+                }
+                if let Err(e) = s.validate() {
+                    return bad(&key, format!("at the {end} end of its spread: {e}"));
+                }
+                if name == "sensor_noise" && s.noise_std_mm < 0.0 {
+                    return bad(&key, format!("at the {end} end gives a negative noise σ"));
+                }
+                let d = &self.supply_disturbance;
+                if name == "supply_pressure" && d.enabled {
+                    p.supply_pressure = campaign::disturbed_supply(p.supply_pressure, d);
+                    if let Err(e) = p.validate() {
+                        return bad(
+                            "supply_disturbance.relative_change",
+                            format!("at the {end} end of the supply spread: {e}"),
+                        );
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 }
 

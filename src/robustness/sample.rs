@@ -62,6 +62,17 @@ pub fn valve_seed(seed: u64, index: usize) -> u64 {
     rng.next_u64()
 }
 
+/// The seed of random reference `realization` of the valve seeded with
+/// `valve_seed`: the first word of stream 1 + `realization` of the
+/// valve's generator (the deviations draw from stream 0), so a valve's
+/// references depend on its seed only and one more reference per valve
+/// leaves the others as they were.
+pub fn reference_seed(valve_seed: u64, realization: usize) -> u64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(valve_seed);
+    rng.set_stream(1 + realization as u64);
+    rng.next_u64()
+}
+
 /// One drawn valve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ValveDraw {

@@ -10,7 +10,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::campaign::{CampaignResults, ParameterValue, StepOutcome, ValveResult};
+use super::campaign::{
+    CampaignResults, DisturbanceOutcome, ParameterValue, StepOutcome, TrackingOutcome,
+    ValveResult,
+};
 use super::options::PassLimits;
 
 /// The metrics of a step, in report order: key, unit, value (`None` = +∞).
@@ -39,6 +42,43 @@ pub const METRICS: [(&str, &str); 7] = [
     ("limit_cycle_mm", "limit cycle, peak-to-peak (mm)"),
     ("saturated_percent", "time saturated (%)"),
     ("peak_abs_u", "peak |u| (1)"),
+];
+
+/// The metrics of a random-reference run, in report order.
+pub fn tracking_metrics(run: &TrackingOutcome) -> Option<[(&'static str, Option<f64>); 4]> {
+    let f = run.figures.as_ref()?;
+    Some([
+        ("rms_error_mm", Some(f.rms_error_mm)),
+        ("peak_error_mm", Some(f.peak_error_mm)),
+        ("saturated_percent", Some(100.0 * f.saturated_fraction)),
+        ("peak_abs_u", Some(f.peak_abs_u)),
+    ])
+}
+
+/// The keys of [`tracking_metrics`] with a description for tables.
+pub const TRACKING_METRICS: [(&str, &str); 4] = [
+    ("rms_error_mm", "RMS tracking error (mm)"),
+    ("peak_error_mm", "peak tracking error (mm)"),
+    ("saturated_percent", "time saturated (%)"),
+    ("peak_abs_u", "peak |u| (1)"),
+];
+
+/// The metrics of a disturbance run, in report order (`None` = +∞: not
+/// recovered).
+pub fn disturbance_metrics(run: &DisturbanceOutcome) -> Option<[(&'static str, Option<f64>); 3]> {
+    let f = run.figures.as_ref()?;
+    Some([
+        ("peak_deviation_mm", Some(f.peak_deviation_mm)),
+        ("recovery_time_s", f.recovery_time),
+        ("saturated_percent", Some(100.0 * f.saturated_fraction)),
+    ])
+}
+
+/// The keys of [`disturbance_metrics`] with a description for tables.
+pub const DISTURBANCE_METRICS: [(&str, &str); 3] = [
+    ("peak_deviation_mm", "peak deviation (mm)"),
+    ("recovery_time_s", "recovery time (s)"),
+    ("saturated_percent", "time saturated after it (%)"),
 ];
 
 /// Percentiles of one metric.
@@ -84,12 +124,57 @@ pub struct AmplitudeSummary {
     pub percentiles: Vec<Percentiles>,
 }
 
+/// One controller on one of the tests beyond the steps (figures only:
+/// they do not enter the pass rate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TestSummary {
+    /// Runs that completed (the others failed: see the valves).
+    pub completed: usize,
+    pub failed: usize,
+    pub percentiles: Vec<Percentiles>,
+}
+
+/// P50/P95/max of each metric column of `rows` (`keys` in column order);
+/// `failed` runs are counted, not ranked.
+fn test_summary<const M: usize>(
+    rows: &[[(&'static str, Option<f64>); M]],
+    keys: &[(&str, &str); M],
+    failed: usize,
+) -> TestSummary {
+    TestSummary {
+        completed: rows.len(),
+        failed,
+        percentiles: keys
+            .iter()
+            .enumerate()
+            .map(|(m, (key, _))| column_percentiles(key, rows.iter().map(|r| r[m].1).collect()))
+            .collect(),
+    }
+}
+
+/// P50/P95/max of `values` (`None` = +∞) as metric `key`.
+fn column_percentiles(key: &str, mut values: Vec<Option<f64>>) -> Percentiles {
+    sort_values(&mut values);
+    Percentiles {
+        metric: key.to_string(),
+        p50: percentile(&values, 50.0),
+        p95: percentile(&values, 95.0),
+        max: percentile(&values, 100.0),
+    }
+}
+
 /// One controller over the campaign.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerSummary {
     pub name: String,
     pub shipped: bool,
     pub amplitudes: Vec<AmplitudeSummary>,
+    /// Over every random reference of every valve; `None` if the test was
+    /// off.
+    pub random_reference: Option<TestSummary>,
+    /// Over the valves' supply disturbance runs; `None` if the test was
+    /// off.
+    pub supply_disturbance: Option<TestSummary>,
     /// Valves that pass at every amplitude.
     pub valves_passed: usize,
     pub pass_rate: f64,
@@ -140,12 +225,14 @@ impl RobustnessSummary {
     /// Every reference check was bit-identical and no valve or run
     /// failed to complete.
     pub fn verified(&self) -> bool {
+        let none_failed = |t: &Option<TestSummary>| t.as_ref().is_none_or(|t| t.failed == 0);
         self.reference.bit_identical == self.reference.valves_checked
             && self.valves_not_built == 0
-            && self
-                .controllers
-                .iter()
-                .all(|c| c.amplitudes.iter().all(|a| a.failed == 0))
+            && self.controllers.iter().all(|c| {
+                c.amplitudes.iter().all(|a| a.failed == 0)
+                    && none_failed(&c.random_reference)
+                    && none_failed(&c.supply_disturbance)
+            })
     }
 }
 
@@ -169,7 +256,9 @@ fn step_ratio(step: &StepOutcome, limits: &PassLimits) -> Option<(f64, &'static 
         ),
     ];
     if let Some(settling) = f.settling_time {
-        ratios.push((settling / limits.max_settling_time, "settling_time_s"));
+        if let Some(limit) = limits.max_settling_time {
+            ratios.push((settling / limit, "settling_time_s"));
+        }
     }
     let (ratio, metric) =
         ratios.into_iter().fold(
@@ -196,7 +285,10 @@ pub fn effective_limits(
             limits.max_overshoot_percent,
             design_check.max_overshoot_percent,
         ),
-        max_settling_time: tighter(limits.max_settling_time, design_check.max_settling_time),
+        max_settling_time: match (limits.max_settling_time, design_check.max_settling_time) {
+            (Some(own), other) => Some(tighter(own, other)),
+            (None, other) => other,
+        },
         ..limits.clone()
     }
 }
@@ -226,29 +318,15 @@ pub fn summarize(
                         .filter(|s| s.controller == c && s.amplitude_mm == amplitude)
                         .collect();
                     let rows: Vec<_> = steps.iter().filter_map(|s| metrics(s)).collect();
-                    let percentiles = METRICS
-                        .iter()
-                        .enumerate()
-                        .map(|(m, (key, _))| {
-                            let mut values: Vec<Option<f64>> =
-                                rows.iter().map(|r| r[m].1).collect();
-                            sort_values(&mut values);
-                            Percentiles {
-                                metric: key.to_string(),
-                                p50: percentile(&values, 50.0),
-                                p95: percentile(&values, 95.0),
-                                max: percentile(&values, 100.0),
-                            }
-                        })
-                        .collect();
+                    let table = test_summary(&rows, &METRICS, steps.len() - rows.len());
                     let passed = steps.iter().filter(|s| step_passes(s, limits)).count();
                     AmplitudeSummary {
                         amplitude_mm: amplitude,
-                        completed: rows.len(),
-                        failed: steps.len() - rows.len(),
+                        completed: table.completed,
+                        failed: table.failed,
                         passed,
                         pass_rate: passed as f64 / valves.len().max(1) as f64,
-                        percentiles,
+                        percentiles: table.percentiles,
                     }
                 })
                 .collect();
@@ -261,10 +339,32 @@ pub fn summarize(
                         .all(|s| step_passes(s, limits))
                 })
                 .count();
+            let runs: Vec<&TrackingOutcome> = built
+                .iter()
+                .flat_map(|v| &v.tracking)
+                .filter(|r| r.controller == c)
+                .collect();
+            let rows: Vec<_> = runs.iter().filter_map(|r| tracking_metrics(r)).collect();
+            let random_reference = header
+                .random_reference
+                .as_ref()
+                .map(|_| test_summary(&rows, &TRACKING_METRICS, runs.len() - rows.len()));
+            let runs: Vec<&DisturbanceOutcome> = built
+                .iter()
+                .flat_map(|v| &v.disturbance)
+                .filter(|r| r.controller == c)
+                .collect();
+            let rows: Vec<_> = runs.iter().filter_map(|r| disturbance_metrics(r)).collect();
+            let supply_disturbance = header
+                .supply_disturbance
+                .as_ref()
+                .map(|_| test_summary(&rows, &DISTURBANCE_METRICS, runs.len() - rows.len()));
             ControllerSummary {
                 name: info.name.clone(),
                 shipped: info.shipped,
                 amplitudes,
+                random_reference,
+                supply_disturbance,
                 valves_passed,
                 pass_rate: valves_passed as f64 / valves.len().max(1) as f64,
             }
@@ -370,6 +470,26 @@ pub fn envelope(
         })
         .map(|s| &s.y)
         .collect();
+    bands(&traces)
+}
+
+/// [`envelope`] of the supply-disturbance runs of `controller`.
+pub fn disturbance_envelope(
+    results: &CampaignResults,
+    controller: usize,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let traces: Vec<&Vec<f32>> = results
+        .valves
+        .iter()
+        .flat_map(|v| &v.disturbance)
+        .filter(|d| d.controller == controller && d.failure.is_none())
+        .map(|d| &d.y)
+        .collect();
+    bands(&traces)
+}
+
+/// P5, P50 and P95 over `traces` at each sample (as long as the shortest).
+fn bands(traces: &[&Vec<f32>]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let samples = traces.iter().map(|y| y.len()).min().unwrap_or(0);
     let mut bands = (Vec::new(), Vec::new(), Vec::new());
     let mut column: Vec<Option<f64>> = Vec::with_capacity(traces.len());
@@ -420,7 +540,13 @@ mod tests {
         dc.max_settling_time = Some(2.0);
         let l = effective_limits(&own, &dc);
         assert_eq!(l.max_overshoot_percent, 5.0);
-        assert_eq!(l.max_settling_time, own.max_settling_time);
+        // No settling limit of its own: the design check's applies.
+        assert_eq!(l.max_settling_time, Some(2.0));
+        let own = PassLimits {
+            max_settling_time: Some(0.5),
+            ..PassLimits::default()
+        };
+        assert_eq!(effective_limits(&own, &dc).max_settling_time, Some(0.5));
     }
 
     fn step(controller: usize, overshoot: f64, settling: Option<f64>) -> StepOutcome {
@@ -456,6 +582,8 @@ mod tests {
                     name: "k".to_string(),
                     shipped: true,
                 }],
+                random_reference: None,
+                supply_disturbance: None,
             },
             shard: None,
             valves: steps
@@ -466,6 +594,8 @@ mod tests {
                     seed: index as u64,
                     parameters: vec![],
                     steps: vec![s],
+                    tracking: vec![],
+                    disturbance: vec![],
                     reference_check: None,
                     failure: None,
                 })
