@@ -19,8 +19,7 @@ use muplc::plant::{
 };
 use muplc::robustness::{
     Campaign, CampaignController, CampaignInput, CampaignResults, ParameterSpreads,
-    RandomReferenceTest, RobustnessOptions, Shard, Spread, SupplyDisturbanceTest, merge,
-    summarize,
+    RandomReferenceTest, RobustnessOptions, Shard, Spread, SupplyDisturbanceTest, merge, summarize,
 };
 
 fn meta() -> GenerationMeta {
@@ -308,7 +307,14 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
         )
         .unwrap();
         let n = log.r.len() as f64;
-        let rms = (log.r.iter().zip(&log.y).map(|(r, y)| (r - y) * (r - y)).sum::<f64>() / n).sqrt();
+        let rms = (log
+            .r
+            .iter()
+            .zip(&log.y)
+            .map(|(r, y)| (r - y) * (r - y))
+            .sum::<f64>()
+            / n)
+            .sqrt();
         let f = t.figures.as_ref().expect("completed");
         assert_eq!(f.rms_error_mm.to_bits(), rms.to_bits(), "valve {}", v.index);
     }
@@ -325,8 +331,8 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
     let mut u_previous = 0.0;
     for (i, &r) in reference.iter().enumerate() {
         let measured = valve.measure();
-        let u = muplc::plant::Controller::step(&mut block, r, measured, u_previous)
-            .clamp(u_min, u_max);
+        let u =
+            muplc::plant::Controller::step(&mut block, r, measured, u_previous).clamp(u_min, u_max);
         if i == at {
             let p = SpoolValveParams::default().supply_pressure * (1.0 + d.relative_change);
             valve.set_supply_pressure(p).unwrap();
@@ -654,17 +660,21 @@ fn run_includes_the_campaign_when_asked() {
         "{stdout}"
     );
     let report = dir.path().join("muplc-out/ir");
-    let summary: muplc::robustness::RobustnessSummary = serde_json::from_slice(
-        &std::fs::read(report.join("robustness/robustness.json")).unwrap(),
-    )
-    .unwrap();
+    let summary: muplc::robustness::RobustnessSummary =
+        serde_json::from_slice(&std::fs::read(report.join("robustness/robustness.json")).unwrap())
+            .unwrap();
     // The shipped controller only, with every test.
     assert_eq!(summary.controllers.len(), 1);
     assert!(summary.controllers[0].shipped);
     assert!(summary.controllers[0].random_reference.is_some());
     assert!(summary.controllers[0].supply_disturbance.is_some());
     assert!(summary.verified());
-    for file in ["valves.csv", "tests.csv", "figures/envelope.svg", "figures/disturbance.svg"] {
+    for file in [
+        "valves.csv",
+        "tests.csv",
+        "figures/envelope.svg",
+        "figures/disturbance.svg",
+    ] {
         assert!(report.join("robustness").join(file).is_file(), "{file}");
     }
     let html = String::from_utf8(std::fs::read(report.join("index.html")).unwrap()).unwrap();

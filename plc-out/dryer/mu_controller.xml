@@ -445,7 +445,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : c7ca91896540e22a03b7f9f83d2710ce160d58e26e062e1238d6e5f3137d07cb
+Config hash : 988b150563bf22ab665d1c82f524ef7e31fb6cb2673e74f29d218eb1ae650445
 Source      : dryer: mu-controller of order 18 reduced to 5, anti-windup M = 0
 
 Sample time : Ts = 0.080000000000000002 s. Call this block exactly once per Ts, from a

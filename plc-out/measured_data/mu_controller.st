@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 01c81b691de328021c1d1ed9df73ff2bc6d0613fbb2a7840b42fa12baedca0cb
+    Config hash : 6b460ed542fafec008ec3691b1f964f62546fce000bdf5af34e347da737f2adb
     Source      : measured_data: mu-controller of order 22 reduced to 7, anti-windup M = B2 + H12
 
     Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

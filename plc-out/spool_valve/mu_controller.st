@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 53ae6bc126c6c68a52f2f7d9bb0e2a0ed0dc13f2f9e71842c42b21683a33d5a5
+    Config hash : 71ee3245136a08bc70a9210d2d3d1c9946b011b11eeae42781c66847d9445f31
     Source      : spool_valve: mu-controller of order 20 reduced to 6, anti-windup M = B2 + H12
 
     Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

@@ -9,8 +9,8 @@ use super::html::{FigureRef, IndexPage, Note, Section, Table};
 use super::plot::{self, Figure, Panel, Scale, Series};
 use super::{ReportError, ReportFile, f};
 use crate::robustness::summary::{
-    DISTURBANCE_METRICS, METRICS, Percentiles, TRACKING_METRICS, TestSummary,
-    disturbance_envelope, disturbance_metrics, envelope, metrics, tracking_metrics,
+    DISTURBANCE_METRICS, METRICS, Percentiles, TRACKING_METRICS, TestSummary, disturbance_envelope,
+    disturbance_metrics, envelope, metrics, tracking_metrics,
 };
 use crate::robustness::{CampaignResults, RobustnessSummary};
 
@@ -234,7 +234,9 @@ pub fn tests_csv(results: &CampaignResults) -> Vec<u8> {
                 v.index, h.controllers[r.controller].name, r.realization, r.seed
             ));
             match tracking_metrics(r) {
-                Some(row) => row.iter().for_each(|(_, x)| out.push_str(&format!(",{}", cell(*x)))),
+                Some(row) => row
+                    .iter()
+                    .for_each(|(_, x)| out.push_str(&format!(",{}", cell(*x)))),
                 None => out.push_str(&blank_tracking),
             }
             out.push_str(&format!("{blank_disturbance},{}\n", failure(&r.failure)));
@@ -245,7 +247,9 @@ pub fn tests_csv(results: &CampaignResults) -> Vec<u8> {
                 v.index, h.controllers[d.controller].name
             ));
             match disturbance_metrics(d) {
-                Some(row) => row.iter().for_each(|(_, x)| out.push_str(&format!(",{}", cell(*x)))),
+                Some(row) => row
+                    .iter()
+                    .for_each(|(_, x)| out.push_str(&format!(",{}", cell(*x)))),
                 None => out.push_str(&blank_disturbance),
             }
             out.push_str(&format!(",{}\n", failure(&d.failure)));

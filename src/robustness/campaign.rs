@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::RobustnessError;
 use super::options::RobustnessOptions;
+use super::options::{PRE_DISTURBANCE_WINDOW, RandomReferenceTest, SupplyDisturbanceTest};
 use super::sample::{self, ValveDraw};
 use crate::antiwindup::{DiscreteController, StepFigures, Trace};
 use crate::codegen::CodegenOptions;
@@ -19,7 +20,6 @@ use crate::codegen::PlantInterface;
 use crate::codegen::ir::ControllerIr;
 use crate::codegen::verify::{InterpretedLoopController, ReferenceLoopController};
 use crate::codegen::{CodegenError, ElementType};
-use super::options::{PRE_DISTURBANCE_WINDOW, RandomReferenceTest, SupplyDisturbanceTest};
 use crate::plant::{
     ClosedLoopLog, Controller, Plant, PlantError, SimulationOptions, SpoolValve, SpoolValveParams,
     band_limited_random_reference, step_metrics_in_band, step_reference,
@@ -452,7 +452,8 @@ impl Campaign {
                 let outcome = step_reference(d.setpoint_mm, d.step_time, d.duration, ts)
                     .map_err(|e| e.to_string())
                     .and_then(|r| {
-                        let mut plant = SupplyStep::new(&mut valve, d).map_err(|e| e.to_string())?;
+                        let mut plant =
+                            SupplyStep::new(&mut valve, d).map_err(|e| e.to_string())?;
                         run(&mut plant, &r, "supply disturbance")
                     });
                 result.disturbance.push(match outcome {

@@ -11,8 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::campaign::{
-    CampaignResults, DisturbanceOutcome, ParameterValue, StepOutcome, TrackingOutcome,
-    ValveResult,
+    CampaignResults, DisturbanceOutcome, ParameterValue, StepOutcome, TrackingOutcome, ValveResult,
 };
 use super::options::PassLimits;
 
