@@ -254,10 +254,8 @@ fn step_ratio(step: &StepOutcome, limits: &PassLimits) -> Option<(f64, &'static 
             "limit_cycle_mm",
         ),
     ];
-    if let Some(settling) = f.settling_time {
-        if let Some(limit) = limits.max_settling_time {
-            ratios.push((settling / limit, "settling_time_s"));
-        }
+    if let (Some(settling), Some(limit)) = (f.settling_time, limits.max_settling_time) {
+        ratios.push((settling / limit, "settling_time_s"));
     }
     let (ratio, metric) =
         ratios.into_iter().fold(
