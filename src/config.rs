@@ -47,6 +47,87 @@ impl Default for OutputConfig {
     }
 }
 
+/// The measured records of `data`: `data = "a.csv"` or
+/// `data = ["a.csv", "b.csv", …]`. The first is the estimation record (and,
+/// without `validation_data`, its second half validates); every further
+/// one is a record for the uncertainty bound: its relative deviation
+/// |G_a/G − 1| from the identified G joins the paper's kσ band in the bound
+/// that W_M covers ([`crate::ident::coverage`]). One file is written back
+/// as a string, so both spellings of one file are one config (one hash).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DataFiles(Vec<PathBuf>);
+
+impl DataFiles {
+    /// The files as written, estimation record first.
+    pub fn all(&self) -> &[PathBuf] {
+        &self.0
+    }
+
+    /// The estimation record (`None` only for an empty list, which
+    /// [`Config::validate`] refuses).
+    pub fn estimation(&self) -> Option<&Path> {
+        self.0.first().map(PathBuf::as_path)
+    }
+
+    /// The records for the uncertainty bound: every file after the first.
+    pub fn uncertainty_records(&self) -> &[PathBuf] {
+        self.0.get(1..).unwrap_or(&[])
+    }
+}
+
+impl From<Vec<PathBuf>> for DataFiles {
+    fn from(files: Vec<PathBuf>) -> Self {
+        DataFiles(files)
+    }
+}
+
+impl From<PathBuf> for DataFiles {
+    fn from(file: PathBuf) -> Self {
+        DataFiles(vec![file])
+    }
+}
+
+impl From<&str> for DataFiles {
+    fn from(file: &str) -> Self {
+        DataFiles(vec![PathBuf::from(file)])
+    }
+}
+
+impl Serialize for DataFiles {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self.0.as_slice() {
+            [one] => one.serialize(serializer),
+            many => many.serialize(serializer),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for DataFiles {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Files;
+        impl<'de> serde::de::Visitor<'de> for Files {
+            type Value = DataFiles;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a CSV path or a list of CSV paths")
+            }
+            fn visit_str<E: serde::de::Error>(self, file: &str) -> Result<DataFiles, E> {
+                Ok(DataFiles::from(file))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<DataFiles, A::Error> {
+                let mut files = Vec::new();
+                while let Some(file) = seq.next_element::<PathBuf>()? {
+                    files.push(file);
+                }
+                Ok(DataFiles(files))
+            }
+        }
+        deserializer.deserialize_any(Files)
+    }
+}
+
 /// The whole configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -55,9 +136,12 @@ pub struct Config {
     /// identifier fragment: letters, digits and `_`.
     pub name: String,
     /// Measured identification data (CSV with columns t,u,y) that replaces
-    /// the embedded plant's experiment. Relative to the config file.
+    /// the embedded plant's experiment: one file, or a list whose first
+    /// file is the estimation record and whose further files are records
+    /// for the uncertainty bound ([`DataFiles`]). Relative to the config
+    /// file.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub data: Option<PathBuf>,
+    pub data: Option<DataFiles>,
     /// Measured validation data; without it the second half of `data` is
     /// used for validation.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -343,8 +427,10 @@ impl Config {
         })?;
         let (config, ignored) = Config::parse_with_warnings(&text, &file)?;
         let base = path.parent().unwrap_or(Path::new(""));
-        if let (Some(data), Some(validation)) = (&config.data, &config.validation_data) {
-            check_data_files(&base.join(data), &base.join(validation), &file)?;
+        if let Some(data) = &config.data {
+            let files: Vec<PathBuf> = data.all().iter().map(|p| base.join(p)).collect();
+            let validation = config.validation_data.as_ref().map(|p| base.join(p));
+            check_record_files(&files, validation.as_deref(), &file)?;
         }
         Ok((config, ignored))
     }
@@ -386,6 +472,11 @@ impl Config {
                     self.name.len()
                 ),
             ));
+        }
+        if let Some(data) = &self.data {
+            // As written; [`Config::load`] compares the files themselves.
+            let validation = self.validation_data.as_deref();
+            check_record_names(data.all(), validation, file, &|p: &Path| p.to_path_buf())?;
         }
         if self.validation_data.is_some() && self.data.is_none() {
             return Err(key_error(
@@ -563,6 +654,75 @@ fn leaf_paths(table: &toml::Table, prefix: &str, out: &mut Vec<String>) {
     }
 }
 
+/// The files of `data` (resolved against the config's directory) and
+/// `validation_data`: the estimation record and the validation record are
+/// two files ([`check_data_files`]), and every record for the uncertainty
+/// bound is a file of its own, neither another record of `data` (it would
+/// count twice) nor the validation record. Paths that exist are compared
+/// after resolving links; others as written.
+pub fn check_record_files(
+    data: &[PathBuf],
+    validation: Option<&Path>,
+    file: &str,
+) -> Result<(), ConfigError> {
+    if let (Some(first), Some(validation)) = (data.first(), validation) {
+        check_data_files(first, validation, file)?;
+    }
+    check_record_names(data, validation, file, &|p: &Path| {
+        std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
+    })
+}
+
+/// The checks of [`check_record_files`] on the paths as `resolve` maps
+/// them: the list is not empty, no file comes twice, and no record after
+/// the first is the validation record. Errors name `data[k]`.
+fn check_record_names(
+    data: &[PathBuf],
+    validation: Option<&Path>,
+    file: &str,
+    resolve: &dyn Fn(&Path) -> PathBuf,
+) -> Result<(), ConfigError> {
+    let key_error = |key: String, message: String| ConfigError::Key {
+        file: file.to_string(),
+        key,
+        message,
+    };
+    if data.is_empty() {
+        return Err(key_error(
+            "data".to_string(),
+            "is an empty list: give the estimation record first, then any records for the \
+             uncertainty bound (`data = [\"estimation.csv\", \"other_amplitude.csv\"]`), or \
+             remove `data` to run the embedded valve's experiment"
+                .to_string(),
+        ));
+    }
+    let resolved: Vec<PathBuf> = data.iter().map(|p| resolve(p)).collect();
+    for (k, path) in resolved.iter().enumerate().skip(1) {
+        if let Some(j) = resolved[..k].iter().position(|earlier| earlier == path) {
+            return Err(key_error(
+                format!("data[{k}]"),
+                format!(
+                    "names the same file as `data[{j}]` ({}): a record counts once; remove \
+                     one of them",
+                    data[k].display()
+                ),
+            ));
+        }
+        if validation.is_some_and(|v| resolve(v) == *path) {
+            return Err(key_error(
+                format!("data[{k}]"),
+                format!(
+                    "names the same file as `validation_data` ({}): the validation record \
+                     judges the model and is no record for the uncertainty bound; give \
+                     another file",
+                    data[k].display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// `data` and `validation_data` must be two files: a validation on the
 /// estimation record would report a fit the model was fitted to. Paths
 /// that exist are compared after resolving links; others as written.
@@ -731,6 +891,81 @@ mod tests {
             none.iter()
                 .all(|i| !i.keys.iter().any(|k| k.starts_with("experiment")))
         );
+    }
+
+    /// `data` is one path or a list; one file is one config whichever way
+    /// it is written, and the list survives the canonical TOML and the
+    /// JSON that the model and controller files embed.
+    #[test]
+    fn data_is_a_path_or_a_list_of_records() {
+        let one = parse("data = \"a.csv\"\n").unwrap();
+        let data = one.data.as_ref().unwrap();
+        assert_eq!(data.estimation(), Some(Path::new("a.csv")));
+        assert!(data.uncertainty_records().is_empty());
+        let listed = parse("data = [\"a.csv\"]\n").unwrap();
+        assert_eq!(listed, one);
+        assert_eq!(listed.hash(), one.hash());
+        assert!(one.canonical_toml().contains("data = \"a.csv\""));
+
+        let many = parse("data = [\"a.csv\", \"b.csv\", \"sub/c.csv\"]\n").unwrap();
+        let data = many.data.as_ref().unwrap();
+        assert_eq!(data.estimation(), Some(Path::new("a.csv")));
+        assert_eq!(
+            data.uncertainty_records(),
+            [PathBuf::from("b.csv"), PathBuf::from("sub/c.csv")]
+        );
+        assert_ne!(many.hash(), one.hash());
+        assert_eq!(parse(&many.canonical_toml()).unwrap(), many);
+        let json = serde_json::to_string(&many).unwrap();
+        let back: Config = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, many);
+        assert_eq!(back.hash(), many.hash());
+        let json = serde_json::to_string(&one).unwrap();
+        assert_eq!(serde_json::from_str::<Config>(&json).unwrap(), one);
+    }
+
+    #[test]
+    fn a_bad_list_of_records_names_its_key() {
+        let key = |text: &str| match parse(text) {
+            Err(ConfigError::Key { key, message, .. }) => (key, message),
+            other => panic!("{text}: {other:?}"),
+        };
+        let (k, m) = key("data = []\n");
+        assert_eq!(k, "data");
+        assert!(m.contains("empty list"), "{m}");
+        let (k, m) = key("data = [\"a.csv\", \"b.csv\", \"b.csv\"]\n");
+        assert_eq!(k, "data[2]");
+        assert!(m.contains("same file as `data[1]`"), "{m}");
+        let (k, m) = key("data = [\"a.csv\", \"v.csv\"]\nvalidation_data = \"v.csv\"\n");
+        assert_eq!(k, "data[1]");
+        assert!(m.contains("same file as `validation_data`"), "{m}");
+        let (k, _) = key("data = [\"a.csv\", 3]\n");
+        assert_eq!(k, "data[1]");
+        let (k, _) = key("data = 3\n");
+        assert_eq!(k, "data");
+    }
+
+    /// The files themselves are compared when the config is loaded: two
+    /// spellings of one file are one file.
+    #[test]
+    fn the_same_record_under_two_names_is_refused_on_load() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["a.csv", "b.csv"] {
+            std::fs::write(dir.path().join(name), "t,u,y\n").unwrap();
+        }
+        let config = dir.path().join("c.toml");
+        std::fs::write(&config, "data = [\"a.csv\", \"b.csv\", \"./b.csv\"]\n").unwrap();
+        match Config::load(&config) {
+            Err(ConfigError::Key { key, .. }) => assert_eq!(key, "data[2]"),
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(&config, "data = [\"a.csv\", \"./a.csv\"]\n").unwrap();
+        match Config::load(&config) {
+            Err(ConfigError::Key { key, .. }) => assert_eq!(key, "data[1]"),
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(&config, "data = [\"a.csv\", \"b.csv\"]\n").unwrap();
+        assert!(Config::load(&config).is_ok());
     }
 
     /// Every key path of a TOML document (tables recursed, arrays as leaves).

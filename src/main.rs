@@ -66,7 +66,8 @@ enum Command {
     Identify {
         /// The TOML config (without one: the defaults).
         config: Option<PathBuf>,
-        /// Identification data (CSV t,u,y); overrides the config's `data`.
+        /// Identification data (CSV t,u,y); overrides the config's `data` (with its
+        /// records for the uncertainty bound, if it is a list).
         #[arg(long)]
         data: Option<PathBuf>,
         /// Validation data (CSV t,u,y); overrides `validation_data`.
@@ -274,9 +275,23 @@ fn experiment(
     data: Option<&Path>,
     validation: Option<&Path>,
 ) -> Result<ExperimentData, Failure> {
-    let data = data
-        .map(Path::to_path_buf)
-        .or_else(|| config.data.as_ref().map(|p| base.join(p)));
+    // `--data` replaces the whole `data` key, its records for the
+    // uncertainty bound too: they belong to the config's estimation record.
+    let records: Vec<(PathBuf, String)> = match (data, &config.data) {
+        (None, Some(files)) => files
+            .uncertainty_records()
+            .iter()
+            .map(|p| (base.join(p), p.display().to_string()))
+            .collect(),
+        _ => Vec::new(),
+    };
+    let data = data.map(Path::to_path_buf).or_else(|| {
+        config
+            .data
+            .as_ref()
+            .and_then(|files| files.estimation())
+            .map(|p| base.join(p))
+    });
     let validation = validation
         .map(Path::to_path_buf)
         .or_else(|| config.validation_data.as_ref().map(|p| base.join(p)));
@@ -290,11 +305,16 @@ fn experiment(
                 |path: &Path| Dataset::read_csv_file(path).map_err(|e| Failure::Input(e.into()));
             let estimation = read(&file)?;
             let validation_set = validation.as_deref().map(read).transpose()?;
+            let record_sets = records
+                .iter()
+                .map(|(path, _)| read(path))
+                .collect::<Result<Vec<_>, _>>()?;
             // The controller, its code and the closed-loop tests all run at
             // simulation.ts; data sampled otherwise would give a controller
             // for the wrong sample time.
             for (path, set) in std::iter::once((&file, &estimation))
                 .chain(validation.as_ref().zip(validation_set.as_ref()))
+                .chain(records.iter().map(|(path, _)| path).zip(&record_sets))
             {
                 let ts = config.simulation.ts;
                 if (set.ts - ts).abs() > 1e-6 * ts {
@@ -317,6 +337,15 @@ fn experiment(
                 validation_set,
                 &names.0,
                 names.1.as_deref(),
+                records
+                    .into_iter()
+                    .zip(record_sets)
+                    .map(|((path, label), data)| pipeline::MeasuredRecord {
+                        file: path.display().to_string(),
+                        label,
+                        data,
+                    })
+                    .collect(),
             )?)
         }
     }
@@ -476,7 +505,13 @@ fn claim_outputs(
     let inputs = config_path
         .map(Path::to_path_buf)
         .into_iter()
-        .chain(config.data.iter().map(|p| base.join(p)))
+        .chain(
+            config
+                .data
+                .iter()
+                .flat_map(|d| d.all())
+                .map(|p| base.join(p)),
+        )
         .chain(config.validation_data.iter().map(|p| base.join(p)))
         .collect();
     Claim::new(dirs, &Protected { inputs }).map_err(output_failure)

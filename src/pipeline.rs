@@ -112,16 +112,40 @@ pub fn simulated_experiment(config: &Config) -> Result<ExperimentData, Error> {
     })
 }
 
+/// A measured record for the uncertainty bound (`data[1]`, `data[2]`, …).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasuredRecord {
+    /// The file as read, for error messages.
+    pub file: String,
+    /// The name the report gives it: the path as the config writes it.
+    pub label: String,
+    pub data: Dataset,
+}
+
 /// Measured data; without a validation record the data set is split in
 /// two halves (estimation first). A dead band set in `config.actuator`
 /// (`"auto"` is off for measured data) means the records hold the valve's
 /// command, which is mapped back to the controller's coordinates.
+///
+/// `records` are the further records of `data` for the uncertainty bound.
+/// Each is checked as the estimation record is and goes through the same
+/// map comp⁻¹, so that its input is in the coordinates G is identified
+/// in. Its deviation |Ĝ_a/G − 1| is taken on its spectral estimate, which
+/// removes the record's own means ([`ident::spectral`]): the response of
+/// small deviations about the record's own operating point, as G is the
+/// response of deviations about (u₀, y₀). At ω > 0 a constant offset does
+/// not enter the ratio; removing (u₀, y₀) instead would leave the
+/// difference of the operating points in the record, whose transform leaks
+/// into the lowest frequencies. A record taken about another operating
+/// point thus shows how the plant's dynamics change there, and the report
+/// states each record's means next to (u₀, y₀).
 pub fn measured_experiment(
     config: &Config,
     data: Dataset,
     validation: Option<Dataset>,
     file: &str,
     validation_file: Option<&str>,
+    records: Vec<MeasuredRecord>,
 ) -> Result<ExperimentData, Error> {
     let compensation = config.actuator.resolve(false, || Ok::<f64, Error>(0.0))?;
     let to_controller = |mut d: Dataset| {
@@ -149,16 +173,72 @@ pub fn measured_experiment(
     estimation.validate()?;
     validation.validate()?;
     check_records(config, &estimation, &validation, file, validation_file)?;
+    for record in &records {
+        record.data.validate()?;
+        check_uncertainty_record(config, &estimation, record)?;
+    }
     Ok(ExperimentData {
         estimation: to_controller(estimation),
         validation: to_controller(validation),
-        uncertainty_records: Vec::new(),
+        uncertainty_records: records
+            .into_iter()
+            .map(|r| ident::CoverageRecord {
+                label: r.label,
+                data: to_controller(r.data),
+            })
+            .collect(),
         compensation,
         source: DataSource::Measured {
             file: file.to_string(),
             validation_file: validation_file.map(str::to_string),
         },
     })
+}
+
+/// A record for the uncertainty bound can serve as the estimation record
+/// could: the sample time of the estimation record (its ETFE is compared
+/// with G on G's grid), as many samples as the identification needs of
+/// an estimation record, and neither u nor y constant. Errors name the
+/// file.
+fn check_uncertainty_record(
+    config: &Config,
+    estimation: &Dataset,
+    record: &MeasuredRecord,
+) -> Result<(), Error> {
+    let data_error = |message: String| {
+        Error::Config(crate::config::ConfigError::Data {
+            file: record.file.clone(),
+            message,
+        })
+    };
+    let data = &record.data;
+    if (data.ts - estimation.ts).abs() > 1e-6 * estimation.ts {
+        return Err(data_error(format!(
+            "sampled at Ts = {} s, the estimation record at {} s: a record for the \
+             uncertainty bound (`data` after the first file) is compared with G at G's sample \
+             time; resample it",
+            data.ts, estimation.ts
+        )));
+    }
+    let (need, _) = crate::limits::record_samples_needed(config);
+    if data.len() < need {
+        return Err(data_error(format!(
+            "{} samples; a record for the uncertainty bound needs as many as the estimation \
+             record, at least {need} (identification.arx and identification.bj): give a \
+             longer record",
+            data.len()
+        )));
+    }
+    for (signal, values) in [("u", &data.u), ("y", &data.y)] {
+        let first = values.first().copied().unwrap_or(0.0);
+        if values.iter().all(|v| *v == first) {
+            return Err(data_error(format!(
+                "{signal} is constant ({first}): a record for the uncertainty bound must \
+                 excite the plant and show its response"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The measured records can serve the identification as configured, checked

@@ -255,10 +255,13 @@ fn measured_data_block_sits_at_the_records_operating_point() {
     let config_path = root.join("examples/measured_data.toml");
     let text = std::fs::read_to_string(&config_path).expect("config");
     let config: Config = toml::from_str(&text).expect("parses");
-    let data_file = config_path
-        .parent()
-        .expect("examples/")
-        .join(config.data.as_deref().expect("measured data"));
+    let data_file = config_path.parent().expect("examples/").join(
+        config
+            .data
+            .as_ref()
+            .and_then(|d| d.estimation())
+            .expect("measured data"),
+    );
     let data = muplc::dataset::Dataset::read_csv_file(&data_file).expect("CSV");
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (u0, y0) = (mean(&data.u), mean(&data.y));

@@ -62,13 +62,17 @@ fn mean(x: &[f64]) -> f64 {
 fn the_dryer_runs_end_to_end_on_its_own_model() {
     let path = config_path();
     let config = Config::load(&path).expect("examples/dryer.toml");
-    let file = path
-        .parent()
-        .expect("dir")
-        .join(config.data.as_ref().expect("data"));
+    let file = path.parent().expect("dir").join(
+        config
+            .data
+            .as_ref()
+            .and_then(|d| d.estimation())
+            .expect("data"),
+    );
     let data = Dataset::read_csv_file(&file).expect("csv");
     let name = file.display().to_string();
-    let data = pipeline::measured_experiment(&config, data, None, &name, None).expect("data");
+    let data =
+        pipeline::measured_experiment(&config, data, None, &name, None, Vec::new()).expect("data");
     let run = pipeline::run(&config, data, &mut Silent).expect("the chain runs");
 
     let (u, y) = columns();

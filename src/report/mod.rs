@@ -91,6 +91,67 @@ pub struct UncertaintySummary {
     pub worst_under_bound: f64,
     pub worst_over_bound: f64,
     pub scale_applied: f64,
+    /// Per further record (other amplitudes of the embedded valve, or the
+    /// records of `data` after the first): its deviation from G and how
+    /// |W_M| covers it.
+    pub coverage: Vec<CoverageRow>,
+}
+
+/// How |W_M| covers one record's deviation |Ĝ_a/G − 1| ([`crate::ident::coverage`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct CoverageRow {
+    pub label: String,
+    pub samples: usize,
+    /// The record's means of u (the controller's coordinates) and y: its
+    /// operating point, next to the model's (u₀, y₀).
+    pub mean_u: f64,
+    pub mean_y: f64,
+    /// RMS of u about its mean: the record's excitation amplitude.
+    pub rms_u: f64,
+    /// The band the record excites (rad/s); null if its input has no power.
+    pub band_low: Option<f64>,
+    pub band_high: Option<f64>,
+    pub points_in_band: usize,
+    pub points_covered: usize,
+    pub fraction_covered: f64,
+    pub peak_deviation: f64,
+    /// max over the band of d_a/|W_M| (≤ 1: covered everywhere).
+    pub worst_ratio: f64,
+    pub worst_omega: f64,
+}
+
+impl CoverageRow {
+    fn of(
+        coverage: &crate::ident::coverage::Coverage,
+        deviation: Option<&crate::ident::coverage::RecordDeviation>,
+        record: Option<&crate::ident::CoverageRecord>,
+    ) -> Self {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let (samples, mean_u, mean_y, rms_u) =
+            record.map_or((0, f64::NAN, f64::NAN, f64::NAN), |r| {
+                let (u, y) = (&r.data.u, &r.data.y);
+                let mu = mean(u);
+                let rms = (u.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / u.len().max(1) as f64)
+                    .sqrt();
+                (u.len(), mu, mean(y), rms)
+            });
+        let band = deviation.and_then(|d| d.band);
+        CoverageRow {
+            label: coverage.label.clone(),
+            samples,
+            mean_u,
+            mean_y,
+            rms_u,
+            band_low: band.map(|b| b.low),
+            band_high: band.map(|b| b.high),
+            points_in_band: coverage.points_in_band,
+            points_covered: coverage.points_covered,
+            fraction_covered: coverage.fraction_covered,
+            peak_deviation: coverage.peak_deviation,
+            worst_ratio: coverage.worst_ratio,
+            worst_omega: coverage.worst_omega,
+        }
+    }
 }
 
 /// One row of the D-K table; a failed iteration has null figures where its
@@ -326,6 +387,18 @@ pub fn summarize(config: &Config, run: &Run) -> RunReport {
             worst_under_bound: unc.worst_under_bound,
             worst_over_bound: unc.worst_over_bound,
             scale_applied: unc.scale_applied,
+            coverage: unc
+                .coverage
+                .iter()
+                .map(|c| {
+                    let find = |label: &str| label == c.label;
+                    CoverageRow::of(
+                        c,
+                        unc.deviations.iter().find(|d| find(&d.label)),
+                        run.data.uncertainty_records.iter().find(|r| find(&r.label)),
+                    )
+                })
+                .collect(),
         },
         synthesis: SynthesisSummary {
             plant_order: run.synthesis.plant.p.order(),
@@ -795,6 +868,42 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             c.note.clone().unwrap_or_default(),
         ]);
     }
+    let mut coverage = Table::new(
+        "Records for the uncertainty bound: their deviation |G_a/G − 1| from G in the band each excites, and how |W_M| covers it",
+        &[
+            "record",
+            "samples",
+            "mean u",
+            "mean y",
+            "RMS u",
+            "band (rad/s)",
+            "peak deviation",
+            "covered",
+            "worst d/|W_M|",
+            "at (rad/s)",
+        ],
+    );
+    for c in &report.uncertainty.coverage {
+        coverage = coverage.row(vec![
+            c.label.clone(),
+            c.samples.to_string(),
+            format!("{:.4}", c.mean_u),
+            format!("{:.4}", c.mean_y),
+            format!("{:.4}", c.rms_u),
+            match (c.band_low, c.band_high) {
+                (Some(low), Some(high)) => format!("{low:.3}–{high:.1}"),
+                _ => "none".to_string(),
+            },
+            format!("{:.1} %", 100.0 * c.peak_deviation),
+            format!(
+                "{:.0} % of {} points",
+                100.0 * c.fraction_covered,
+                c.points_in_band
+            ),
+            f(c.worst_ratio, 3),
+            f(c.worst_omega, 2),
+        ]);
+    }
     let residual = &id.validation.residuals;
     IndexPage {
         title: format!("muplc report: {}", report.name),
@@ -882,7 +991,11 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
                     report.uncertainty.scale_applied,
                     report.uncertainty.worst_over_bound
                 )],
-                tables: vec![],
+                tables: if report.uncertainty.coverage.is_empty() {
+                    vec![]
+                } else {
+                    vec![coverage]
+                },
                 figures: figure_refs(&["plant_bode.svg", "weight_fit.svg"]),
             },
             Section {
