@@ -146,6 +146,14 @@ pub struct Config {
     /// used for validation.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation_data: Option<PathBuf>,
+    /// Unit of the measured u (e.g. "V"), for every label, message and the
+    /// ST comments; a CSV header annotation `u[V]` must agree with it.
+    /// Only with `data`: the embedded valve's u is the duty, "1".
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub u_unit: Option<String>,
+    /// Unit of the measured y (e.g. "degC"); the embedded valve's is "mm".
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_unit: Option<String>,
     pub output: OutputConfig,
     /// Physical parameters of the embedded spool valve.
     pub plant: SpoolValveParams,
@@ -186,6 +194,8 @@ impl Default for Config {
             name: "spool_valve".to_string(),
             data: None,
             validation_data: None,
+            u_unit: None,
+            y_unit: None,
             output: OutputConfig::default(),
             plant: SpoolValveParams::default(),
             simulation: SimulationOptions::default(),
@@ -486,6 +496,18 @@ impl Config {
                  simulates its own validation record)"
                     .to_string(),
             ));
+        }
+        for (key, unit) in [("u_unit", &self.u_unit), ("y_unit", &self.y_unit)] {
+            let Some(unit) = unit else { continue };
+            if self.data.is_none() {
+                return Err(key_error(
+                    key,
+                    "is set but `data` is not: units belong to measured data; the embedded \
+                     valve's u is the duty (1) and its y the spool position (mm)"
+                        .to_string(),
+                ));
+            }
+            crate::dataset::check_unit(unit).map_err(|message| key_error(key, message))?;
         }
         let measured = self.is_measured();
         let valve = self.evaluates_on_valve();
@@ -891,6 +913,25 @@ mod tests {
             none.iter()
                 .all(|i| !i.keys.iter().any(|k| k.starts_with("experiment")))
         );
+    }
+
+    #[test]
+    fn units_belong_to_measured_data_and_are_checked() {
+        let c = parse("data = \"a.csv\"\nu_unit = \"V\"\ny_unit = \"degC\"\n").unwrap();
+        assert_eq!(c.u_unit.as_deref(), Some("V"));
+        assert_eq!(parse(&c.canonical_toml()).unwrap(), c);
+        let key = |text: &str| match parse(text) {
+            Err(ConfigError::Key { key, message, .. }) => (key, message),
+            other => panic!("{text}: {other:?}"),
+        };
+        let (k, m) = key("y_unit = \"mm\"\n");
+        assert_eq!(k, "y_unit");
+        assert!(m.contains("`data` is not"), "{m}");
+        let (k, m) = key("data = \"a.csv\"\nu_unit = \"°C\"\n");
+        assert_eq!(k, "u_unit");
+        assert!(m.contains("degC"), "{m}");
+        let (k, _) = key("data = \"a.csv\"\nu_unit = \"\"\n");
+        assert_eq!(k, "u_unit");
     }
 
     /// `data` is one path or a list; one file is one config whichever way

@@ -6,6 +6,9 @@
 //! valve) at a uniform sample time `ts` (s). The CSV form has the header
 //! `t,u,y` (extra columns are ignored, column order is free); `t` must be
 //! uniform to a relative tolerance of [`TIME_GRID_TOLERANCE`] of `ts`.
+//! A column name may carry its unit in brackets, `t[s],u[V],y[degC]`
+//! ([`Dataset::header_units`]); the run's units are the config's
+//! `u_unit`/`y_unit`, which such annotations must agree with.
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -68,6 +71,88 @@ impl<R: Read> Read for Limited<R> {
     }
 }
 
+/// Longest unit text (`u_unit`, `y_unit`, a header annotation).
+pub const MAX_UNIT_LENGTH: usize = 16;
+
+/// Whether `unit` can be written into every output: labels, the ST
+/// header and comments (printable ASCII that no ST compiler misreads, no
+/// comment delimiter `(*`/`*)`, no CSV or annotation delimiter). A reason
+/// if not.
+pub fn check_unit(unit: &str) -> Result<(), String> {
+    if unit.is_empty() || unit.len() > MAX_UNIT_LENGTH {
+        return Err(format!(
+            "`{}` must be 1 to {MAX_UNIT_LENGTH} characters",
+            excerpt(unit)
+        ));
+    }
+    if let Some(c) = unit
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || "/^.%_-".contains(*c)))
+    {
+        return Err(format!(
+            "`{}` holds `{c}`; a unit is written of ASCII letters, digits and / ^ . % _ - \
+             (it goes into ST comments: write degC for °C, um for µm, m/s^2)",
+            excerpt(unit)
+        ));
+    }
+    Ok(())
+}
+
+/// The units of u and y, for every label that shows a value.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Units {
+    /// Unit of u; empty when not known.
+    pub u: String,
+    /// Unit of y; empty when not known.
+    pub y: String,
+}
+
+impl Units {
+    /// The units a data set carries.
+    pub fn of(data: &Dataset) -> Units {
+        Units {
+            u: data.u_unit.clone(),
+            y: data.y_unit.clone(),
+        }
+    }
+
+    /// `quantity (unit)`, or `quantity` when the unit is not known.
+    pub fn label(quantity: &str, unit: &str) -> String {
+        if unit.is_empty() {
+            quantity.to_string()
+        } else {
+            format!("{quantity} ({unit})")
+        }
+    }
+
+    /// ` unit` to follow a value, or nothing when the unit is not known.
+    pub fn suffix(unit: &str) -> String {
+        if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        }
+    }
+
+    /// The unit of a gain from `from` to `to`: `V per degC`, `degC per
+    /// unit u` for a dimensionless input; `None` when a unit is not known.
+    pub fn per(to: &str, from: &str, from_name: &str) -> Option<String> {
+        if to.is_empty() || from.is_empty() {
+            return None;
+        }
+        Some(if from == "1" {
+            format!("{to} per unit {from_name}")
+        } else if to == "1" {
+            format!(
+                "unit {} per {from}",
+                if from_name == "u" { "y" } else { "u" }
+            )
+        } else {
+            format!("{to} per {from}")
+        })
+    }
+}
+
 /// A uniformly sampled input/output record.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Dataset {
@@ -79,10 +164,23 @@ pub struct Dataset {
     pub u: Vec<f64>,
     /// Output samples (for the spool valve: spool position in mm).
     pub y: Vec<f64>,
-    /// Unit of `u`, for reports.
+    /// Unit of `u`, for reports ("1" on the embedded valve; for measured
+    /// data the config's `u_unit`, empty if it gives none).
     pub u_unit: String,
-    /// Unit of `y`, for reports.
+    /// Unit of `y`, for reports ("mm" on the embedded valve).
     pub y_unit: String,
+    /// The units the CSV header annotates (`u[V]`), `None` where a column
+    /// has no annotation; not part of the serialized record.
+    #[serde(skip)]
+    pub header_units: HeaderUnits,
+}
+
+/// The units written in a CSV header (`t[s],u[V],y[degC]`).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct HeaderUnits {
+    pub t: Option<String>,
+    pub u: Option<String>,
+    pub y: Option<String>,
 }
 
 /// What is wrong with a data set or its CSV file.
@@ -179,6 +277,7 @@ impl Dataset {
             y,
             u_unit: "1".to_string(),
             y_unit: "mm".to_string(),
+            header_units: HeaderUnits::default(),
         };
         data.validate()?;
         Ok(data)
@@ -281,16 +380,45 @@ impl Dataset {
                 message: e.to_string(),
             })?
             .clone();
-        let column = |label: &'static str| {
-            headers
+        // `u[V]` is column `u` in V (a space before the bracket allowed).
+        let split = |h: &str| -> (String, Option<String>) {
+            match (h.find('['), h.strip_suffix(']')) {
+                (Some(open), Some(inner)) => (
+                    h[..open].trim().to_string(),
+                    Some(inner[open + 1..].trim().to_string()),
+                ),
+                _ => (h.to_string(), None),
+            }
+        };
+        let columns: Vec<(String, Option<String>)> = headers.iter().map(split).collect();
+        let column = |label: &'static str| -> Result<(usize, Option<String>), DatasetError> {
+            let index = columns
                 .iter()
-                .position(|h| h.eq_ignore_ascii_case(label))
+                .position(|(h, _)| h.eq_ignore_ascii_case(label))
                 .ok_or(DatasetError::MissingColumn {
                     source_name: name(),
                     column: label,
-                })
+                })?;
+            let unit = columns[index].1.clone();
+            if let Some(unit) = &unit {
+                check_unit(unit).map_err(|message| DatasetError::BadValue {
+                    source_name: name(),
+                    line: 1,
+                    column: label,
+                    message: format!("the unit in the header: {message}"),
+                })?;
+            }
+            Ok((index, unit))
         };
-        let (it, iu, iy) = (column("t")?, column("u")?, column("y")?);
+        let ((it, t_unit), (iu, u_unit), (iy, y_unit)) = (column("t")?, column("u")?, column("y")?);
+        if let Some(unit) = t_unit.as_deref().filter(|u| *u != "s") {
+            return Err(DatasetError::BadValue {
+                source_name: name(),
+                line: 1,
+                column: "t",
+                message: format!("time in `{unit}`; t is in seconds (`t` or `t[s]`)"),
+            });
+        }
 
         let mut t = Vec::new();
         let mut u = Vec::new();
@@ -404,8 +532,13 @@ impl Dataset {
             t0: t[0],
             u,
             y,
-            u_unit: "1".to_string(),
-            y_unit: "mm".to_string(),
+            u_unit: u_unit.clone().unwrap_or_default(),
+            y_unit: y_unit.clone().unwrap_or_default(),
+            header_units: HeaderUnits {
+                t: t_unit,
+                u: u_unit,
+                y: y_unit,
+            },
         };
         data.validate()?;
         Ok(data)
@@ -460,6 +593,41 @@ mod tests {
         let data = parse("y,extra,t,u\n1.0,x,0.0,0.5\n2.0,y,0.01,0.25\n3.0,z,0.02,0.0\n").unwrap();
         assert_eq!(data.u, vec![0.5, 0.25, 0.0]);
         assert_eq!(data.y, vec![1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn header_annotations_give_the_units() {
+        let data = parse("t [s],u[V],y [degC]\n0,1,2\n0.01,2,3\n").unwrap();
+        assert_eq!((data.u_unit.as_str(), data.y_unit.as_str()), ("V", "degC"));
+        assert_eq!(data.header_units.u.as_deref(), Some("V"));
+        assert_eq!(data.u, vec![1.0, 2.0]);
+        let plain = parse("t,u,y\n0,1,2\n0.01,2,3\n").unwrap();
+        assert_eq!(plain.header_units, HeaderUnits::default());
+        assert!(plain.u_unit.is_empty() && plain.y_unit.is_empty());
+        let err = parse("t[ms],u,y\n0,1,2\n10,2,3\n").unwrap_err();
+        assert!(err.to_string().contains("seconds"), "{err}");
+        let err = parse("t,u[°C],y\n0,1,2\n0.01,2,3\n").unwrap_err();
+        assert!(
+            err.to_string().contains("line 1") && err.to_string().contains("degC"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn units_are_checked_and_labelled() {
+        assert!(check_unit("m/s^2").is_ok());
+        assert!(check_unit("").is_err());
+        assert!(check_unit("(*").is_err());
+        assert!(check_unit("µm").is_err());
+        assert!(check_unit(&"m".repeat(MAX_UNIT_LENGTH + 1)).is_err());
+        assert_eq!(Units::label("y", "V"), "y (V)");
+        assert_eq!(Units::label("y", ""), "y");
+        assert_eq!(
+            Units::per("mm", "1", "duty").as_deref(),
+            Some("mm per unit duty")
+        );
+        assert_eq!(Units::per("V", "degC", "y").as_deref(), Some("V per degC"));
+        assert_eq!(Units::per("V", "", "u"), None);
     }
 
     #[test]

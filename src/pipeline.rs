@@ -177,6 +177,16 @@ pub fn measured_experiment(
         record.data.validate()?;
         check_uncertainty_record(config, &estimation, record)?;
     }
+    let files = std::iter::once((file, &estimation))
+        .chain(validation_file.map(|v| (v, &validation)))
+        .chain(records.iter().map(|r| (r.file.as_str(), &r.data)));
+    let units = record_units(config, files)?;
+    let to_controller = |d: Dataset| Dataset {
+        u_unit: units.u.clone(),
+        y_unit: units.y.clone(),
+        header_units: Default::default(),
+        ..to_controller(d)
+    };
     Ok(ExperimentData {
         estimation: to_controller(estimation),
         validation: to_controller(validation),
@@ -192,6 +202,45 @@ pub fn measured_experiment(
             file: file.to_string(),
             validation_file: validation_file.map(str::to_string),
         },
+    })
+}
+
+/// The units of the measured records: the config's `u_unit`/`y_unit`,
+/// which every file's header annotation (`u[V]`) must agree with. A
+/// header that annotates a unit the config does not state is refused
+/// too: the config, which every output embeds and hashes, states the
+/// units the outputs are labelled in. Empty where neither gives one.
+fn record_units<'a>(
+    config: &Config,
+    files: impl Iterator<Item = (&'a str, &'a Dataset)>,
+) -> Result<crate::dataset::Units, Error> {
+    for (file, data) in files {
+        for (signal, key, given, annotated) in [
+            ("u", "u_unit", &config.u_unit, &data.header_units.u),
+            ("y", "y_unit", &config.y_unit, &data.header_units.y),
+        ] {
+            let Some(annotated) = annotated else { continue };
+            let message = match given {
+                Some(given) if given == annotated => continue,
+                Some(given) => format!(
+                    "the header gives {signal} in `{annotated}` but the config's `{key}` is \
+                     `{given}`: correct the one that is wrong"
+                ),
+                None => format!(
+                    "the header gives {signal} in `{annotated}` but the config sets no \
+                     `{key}`: set `{key} = \"{annotated}\"` (the config states the units \
+                     every output is labelled in)"
+                ),
+            };
+            return Err(Error::Config(crate::config::ConfigError::Data {
+                file: file.to_string(),
+                message,
+            }));
+        }
+    }
+    Ok(crate::dataset::Units {
+        u: config.u_unit.clone().unwrap_or_default(),
+        y: config.y_unit.clone().unwrap_or_default(),
     })
 }
 
@@ -645,7 +694,15 @@ pub fn generate_code(
         source_description: source_description.to_string(),
         design_warning: design_warning.unwrap_or_default(),
     };
-    let generated = codegen::generate(controller, plant, &config.codegen, &meta)?;
+    // The units the config states for measured data (none on the
+    // embedded valve, whose block says duty and mm in its own words).
+    let units =
+        (config.u_unit.is_some() || config.y_unit.is_some()).then(|| crate::dataset::Units {
+            u: config.u_unit.clone().unwrap_or_default(),
+            y: config.y_unit.clone().unwrap_or_default(),
+        });
+    let generated =
+        codegen::generate_with_units(controller, plant, &config.codegen, &meta, units.as_ref())?;
     progress.stage("verification: interpreter against the reference");
     let scenario = VerifyScenario {
         samples: config.verification.samples,

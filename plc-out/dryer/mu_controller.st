@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : c7ca91896540e22a03b7f9f83d2710ce160d58e26e062e1238d6e5f3137d07cb
+    Config hash : 79a621b72261ab67242e2463bfe685f8605ca8bcff428d5948dd441e244aa6a0
     Source      : dryer: mu-controller of order 18 reduced to 5, anti-windup M = 0
 
     Sample time : Ts = 0.080000000000000002 s. Call this block exactly once per Ts, from a
@@ -13,7 +13,9 @@
                   x[k+1] = A x[k] + B_e e[k] + B_s u_sat[k]
                   u[k] = C x[k] + D e[k],  u_limited[k] = LIMIT(u_min, u[k], u_max)
                   with u_min = -1.5, u_max = 1.5.
-    Operating pt: u0 = 4.9940000000000015, y0 = 4.8433722800000005
+    Units       : r, y and e in V; u, u_limited, u_min, u_max,
+                  u_sat and u_valve in V (the config's y_unit, u_unit).
+    Operating pt: u0 = 4.9940000000000015 V, y0 = 4.8433722800000005 V
                   (removed from the data before identification: the controller
                   works in deviations from them). Interface in absolute
                   (engineering) units: r, y, u_sat and
@@ -21,7 +23,7 @@
                   enters no arithmetic. u, u_limited and the states are
                   deviations; u_valve is built from u_limited + u0 and u_sat
                   enters as a deviation. Limits: u_min, u_max as deviations,
-                  3.4940000000000015 and 6.4940000000000015 absolute.
+                  3.4940000000000015 V and 6.4940000000000015 V absolute.
     Actuator    : drive the actuator with u_valve; without dead-band
                   compensation u_valve = u_limited + u0.
     u_sat       : at call k, input u_sat must carry u_sat[k-1], the control that
@@ -50,24 +52,24 @@
 *)
 FUNCTION_BLOCK FB_MuController
 VAR_INPUT
-    r : REAL; (* reference r[k] *)
-    y : REAL; (* measurement y[k] *)
-    u_sat : REAL; (* control applied since the previous call, u_sat[k-1] *)
+    r : REAL; (* reference r[k]; in V *)
+    y : REAL; (* measurement y[k]; in V *)
+    u_sat : REAL; (* control applied since the previous call, u_sat[k-1]; in V *)
     reset : BOOL; (* TRUE: set the reset state *)
     enable : BOOL; (* FALSE: output zero, hold the reset state *)
 END_VAR
 VAR_OUTPUT
-    u : REAL; (* control u[k] = C x[k] + D e[k] *)
-    u_limited : REAL; (* LIMIT(u_min, u, u_max) *)
-    u_valve : REAL; (* actuator command, = u_limited (no dead-band compensation) *)
+    u : REAL; (* control u[k] = C x[k] + D e[k]; in V *)
+    u_limited : REAL; (* LIMIT(u_min, u, u_max); in V *)
+    u_valve : REAL; (* actuator command, = u_limited (no dead-band compensation); in V *)
 END_VAR
 VAR
     x : ARRAY[1..5] OF REAL := [5(0.0)]; (* states x[k] *)
     x_next : ARRAY[1..5] OF REAL := [5(0.0)]; (* next states: x is not overwritten while it is read *)
-    e : REAL := 0.0; (* control error e[k] = r - y *)
-    e_prev : REAL := 0.0; (* e[k-1] *)
-    u_sat_lin : REAL := 0.0; (* u_sat - u0: the applied control as a deviation *)
-    u_abs : REAL := 0.0; (* u_limited + u0: the limited control in absolute units *)
+    e : REAL := 0.0; (* control error e[k] = r - y; in V *)
+    e_prev : REAL := 0.0; (* e[k-1]; in V *)
+    u_sat_lin : REAL := 0.0; (* u_sat - u0: the applied control as a deviation; in V *)
+    u_abs : REAL := 0.0; (* u_limited + u0: the limited control in absolute units; in V *)
     acc : REAL := 0.0; (* running sum of products *)
     pending : BOOL := FALSE; (* TRUE: the next call completes a state update *)
     i : INT;
@@ -91,9 +93,9 @@ VAR CONSTANT
     C : ARRAY[1..5] OF REAL := [
         0.395157009, -0.726899505, 0.0171336737, 0.0321478583, -1.6722782E-9];
     D : REAL := -0.0; (* feedthrough of the control error *)
-    U_MIN : REAL := -1.5; (* lower control limit *)
-    U_MAX : REAL := 1.5; (* upper control limit *)
-    U0 : REAL := 4.99399996; (* operating point u0 of the actuator command (absolute units) *)
+    U_MIN : REAL := -1.5; (* lower control limit; in V *)
+    U_MAX : REAL := 1.5; (* upper control limit; in V *)
+    U0 : REAL := 4.99399996; (* operating point u0 of the actuator command (absolute units); in V *)
 END_VAR
 
 e := r - y;

@@ -25,7 +25,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">reference r[k]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">reference r[k]; in V</xhtml>
               </documentation>
             </variable>
             <variable name="y">
@@ -33,7 +33,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">measurement y[k]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">measurement y[k]; in V</xhtml>
               </documentation>
             </variable>
             <variable name="u_sat">
@@ -41,7 +41,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">control applied since the previous call, u_sat[k-1]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control applied since the previous call, u_sat[k-1]; in V</xhtml>
               </documentation>
             </variable>
             <variable name="reset">
@@ -67,7 +67,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">control u[k] = C x[k] + D e[k]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control u[k] = C x[k] + D e[k]; in V</xhtml>
               </documentation>
             </variable>
             <variable name="u_limited">
@@ -75,7 +75,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">LIMIT(u_min, u, u_max)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">LIMIT(u_min, u, u_max); in V</xhtml>
               </documentation>
             </variable>
             <variable name="u_valve">
@@ -83,7 +83,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">actuator command, = u_limited (no dead-band compensation)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">actuator command, = u_limited (no dead-band compensation); in V</xhtml>
               </documentation>
             </variable>
           </outputVars>
@@ -136,7 +136,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">control error e[k] = r - y</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control error e[k] = r - y; in V</xhtml>
               </documentation>
             </variable>
             <variable name="e_prev">
@@ -147,7 +147,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">e[k-1]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">e[k-1]; in V</xhtml>
               </documentation>
             </variable>
             <variable name="u_sat_lin">
@@ -158,7 +158,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_sat - u0: the applied control as a deviation</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_sat - u0: the applied control as a deviation; in V</xhtml>
               </documentation>
             </variable>
             <variable name="u_abs">
@@ -169,7 +169,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_limited + u0: the limited control in absolute units</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_limited + u0: the limited control in absolute units; in V</xhtml>
               </documentation>
             </variable>
             <variable name="acc">
@@ -414,7 +414,7 @@
                 <simpleValue value="-1.5"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">lower control limit</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lower control limit; in V</xhtml>
               </documentation>
             </variable>
             <variable name="U_MAX">
@@ -425,7 +425,7 @@
                 <simpleValue value="1.5"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">upper control limit</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">upper control limit; in V</xhtml>
               </documentation>
             </variable>
             <variable name="U0">
@@ -436,7 +436,7 @@
                 <simpleValue value="4.99399996"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">operating point u0 of the actuator command (absolute units)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">operating point u0 of the actuator command (absolute units); in V</xhtml>
               </documentation>
             </variable>
           </localVars>
@@ -445,7 +445,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : c7ca91896540e22a03b7f9f83d2710ce160d58e26e062e1238d6e5f3137d07cb
+Config hash : 79a621b72261ab67242e2463bfe685f8605ca8bcff428d5948dd441e244aa6a0
 Source      : dryer: mu-controller of order 18 reduced to 5, anti-windup M = 0
 
 Sample time : Ts = 0.080000000000000002 s. Call this block exactly once per Ts, from a
@@ -455,7 +455,9 @@ Equations   : e[k] = r[k] - y[k]
               x[k+1] = A x[k] + B_e e[k] + B_s u_sat[k]
               u[k] = C x[k] + D e[k],  u_limited[k] = LIMIT(u_min, u[k], u_max)
               with u_min = -1.5, u_max = 1.5.
-Operating pt: u0 = 4.9940000000000015, y0 = 4.8433722800000005
+Units       : r, y and e in V; u, u_limited, u_min, u_max,
+              u_sat and u_valve in V (the config&#39;s y_unit, u_unit).
+Operating pt: u0 = 4.9940000000000015 V, y0 = 4.8433722800000005 V
               (removed from the data before identification: the controller
               works in deviations from them). Interface in absolute
               (engineering) units: r, y, u_sat and
@@ -463,7 +465,7 @@ Operating pt: u0 = 4.9940000000000015, y0 = 4.8433722800000005
               enters no arithmetic. u, u_limited and the states are
               deviations; u_valve is built from u_limited + u0 and u_sat
               enters as a deviation. Limits: u_min, u_max as deviations,
-              3.4940000000000015 and 6.4940000000000015 absolute.
+              3.4940000000000015 V and 6.4940000000000015 V absolute.
 Actuator    : drive the actuator with u_valve; without dead-band
               compensation u_valve = u_limited + u0.
 u_sat       : at call k, input u_sat must carry u_sat[k-1], the control that

@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 01c81b691de328021c1d1ed9df73ff2bc6d0613fbb2a7840b42fa12baedca0cb
+    Config hash : 65fc219db7a032a45878ef4f39c334d07ae8eec86eae9a8b198aa5bcc9ead861
     Source      : measured_data: mu-controller of order 22 reduced to 7, anti-windup M = B2 + H12
 
     Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a
@@ -13,7 +13,9 @@
                   x[k+1] = A x[k] + B_e e[k] + B_s u_sat[k]
                   u[k] = C x[k] + D e[k],  u_limited[k] = LIMIT(u_min, u[k], u_max)
                   with u_min = -1.0, u_max = 1.0.
-    Operating pt: u0 = 0.003295644609209294, y0 = 0.022856844297616963
+    Units       : r, y and e in mm; u, u_limited, u_min, u_max,
+                  u_sat and u_valve in 1 (the config's y_unit, u_unit).
+    Operating pt: u0 = 0.003295644609209294, y0 = 0.022856844297616963 mm
                   (removed from the data before identification: the controller
                   works in deviations from them). Interface in absolute
                   (engineering) units: r, y, u_sat and
@@ -50,24 +52,24 @@
 *)
 FUNCTION_BLOCK FB_MuController
 VAR_INPUT
-    r : REAL; (* reference r[k] *)
-    y : REAL; (* measurement y[k] *)
-    u_sat : REAL; (* control applied since the previous call, u_sat[k-1] *)
+    r : REAL; (* reference r[k]; in mm *)
+    y : REAL; (* measurement y[k]; in mm *)
+    u_sat : REAL; (* control applied since the previous call, u_sat[k-1]; in 1 *)
     reset : BOOL; (* TRUE: set the reset state *)
     enable : BOOL; (* FALSE: output zero, hold the reset state *)
 END_VAR
 VAR_OUTPUT
-    u : REAL; (* control u[k] = C x[k] + D e[k] *)
-    u_limited : REAL; (* LIMIT(u_min, u, u_max) *)
-    u_valve : REAL; (* actuator command, = u_limited (no dead-band compensation) *)
+    u : REAL; (* control u[k] = C x[k] + D e[k]; in 1 *)
+    u_limited : REAL; (* LIMIT(u_min, u, u_max); in 1 *)
+    u_valve : REAL; (* actuator command, = u_limited (no dead-band compensation); in 1 *)
 END_VAR
 VAR
     x : ARRAY[1..7] OF REAL := [7(0.0)]; (* states x[k] *)
     x_next : ARRAY[1..7] OF REAL := [7(0.0)]; (* next states: x is not overwritten while it is read *)
-    e : REAL := 0.0; (* control error e[k] = r - y *)
-    e_prev : REAL := 0.0; (* e[k-1] *)
-    u_sat_lin : REAL := 0.0; (* u_sat - u0: the applied control as a deviation *)
-    u_abs : REAL := 0.0; (* u_limited + u0: the limited control in absolute units *)
+    e : REAL := 0.0; (* control error e[k] = r - y; in mm *)
+    e_prev : REAL := 0.0; (* e[k-1]; in mm *)
+    u_sat_lin : REAL := 0.0; (* u_sat - u0: the applied control as a deviation; in 1 *)
+    u_abs : REAL := 0.0; (* u_limited + u0: the limited control in absolute units; in 1 *)
     acc : REAL := 0.0; (* running sum of products *)
     pending : BOOL := FALSE; (* TRUE: the next call completes a state update *)
     i : INT;
@@ -96,9 +98,9 @@ VAR CONSTANT
         -0.910058677, 0.15585503, -0.137997925, 0.339001924, -0.0906380564, -0.0125887925,
         6.23186398E-3];
     D : REAL := 0.31974113; (* feedthrough of the control error *)
-    U_MIN : REAL := -1.0; (* lower control limit *)
-    U_MAX : REAL := 1.0; (* upper control limit *)
-    U0 : REAL := 3.29564465E-3; (* operating point u0 of the actuator command (absolute units) *)
+    U_MIN : REAL := -1.0; (* lower control limit; in 1 *)
+    U_MAX : REAL := 1.0; (* upper control limit; in 1 *)
+    U0 : REAL := 3.29564465E-3; (* operating point u0 of the actuator command (absolute units); in 1 *)
 END_VAR
 
 e := r - y;

@@ -25,7 +25,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">reference r[k]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">reference r[k]; in mm</xhtml>
               </documentation>
             </variable>
             <variable name="y">
@@ -33,7 +33,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">measurement y[k]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">measurement y[k]; in mm</xhtml>
               </documentation>
             </variable>
             <variable name="u_sat">
@@ -41,7 +41,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">control applied since the previous call, u_sat[k-1]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control applied since the previous call, u_sat[k-1]; in 1</xhtml>
               </documentation>
             </variable>
             <variable name="reset">
@@ -67,7 +67,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">control u[k] = C x[k] + D e[k]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control u[k] = C x[k] + D e[k]; in 1</xhtml>
               </documentation>
             </variable>
             <variable name="u_limited">
@@ -75,7 +75,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">LIMIT(u_min, u, u_max)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">LIMIT(u_min, u, u_max); in 1</xhtml>
               </documentation>
             </variable>
             <variable name="u_valve">
@@ -83,7 +83,7 @@
                 <REAL/>
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">actuator command, = u_limited (no dead-band compensation)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">actuator command, = u_limited (no dead-band compensation); in 1</xhtml>
               </documentation>
             </variable>
           </outputVars>
@@ -136,7 +136,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">control error e[k] = r - y</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control error e[k] = r - y; in mm</xhtml>
               </documentation>
             </variable>
             <variable name="e_prev">
@@ -147,7 +147,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">e[k-1]</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">e[k-1]; in mm</xhtml>
               </documentation>
             </variable>
             <variable name="u_sat_lin">
@@ -158,7 +158,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_sat - u0: the applied control as a deviation</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_sat - u0: the applied control as a deviation; in 1</xhtml>
               </documentation>
             </variable>
             <variable name="u_abs">
@@ -169,7 +169,7 @@
                 <simpleValue value="0.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_limited + u0: the limited control in absolute units</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_limited + u0: the limited control in absolute units; in 1</xhtml>
               </documentation>
             </variable>
             <variable name="acc">
@@ -504,7 +504,7 @@
                 <simpleValue value="-1.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">lower control limit</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lower control limit; in 1</xhtml>
               </documentation>
             </variable>
             <variable name="U_MAX">
@@ -515,7 +515,7 @@
                 <simpleValue value="1.0"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">upper control limit</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">upper control limit; in 1</xhtml>
               </documentation>
             </variable>
             <variable name="U0">
@@ -526,7 +526,7 @@
                 <simpleValue value="3.29564465E-3"/>
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">operating point u0 of the actuator command (absolute units)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">operating point u0 of the actuator command (absolute units); in 1</xhtml>
               </documentation>
             </variable>
           </localVars>
@@ -535,7 +535,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : 01c81b691de328021c1d1ed9df73ff2bc6d0613fbb2a7840b42fa12baedca0cb
+Config hash : 65fc219db7a032a45878ef4f39c334d07ae8eec86eae9a8b198aa5bcc9ead861
 Source      : measured_data: mu-controller of order 22 reduced to 7, anti-windup M = B2 + H12
 
 Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a
@@ -545,7 +545,9 @@ Equations   : e[k] = r[k] - y[k]
               x[k+1] = A x[k] + B_e e[k] + B_s u_sat[k]
               u[k] = C x[k] + D e[k],  u_limited[k] = LIMIT(u_min, u[k], u_max)
               with u_min = -1.0, u_max = 1.0.
-Operating pt: u0 = 0.003295644609209294, y0 = 0.022856844297616963
+Units       : r, y and e in mm; u, u_limited, u_min, u_max,
+              u_sat and u_valve in 1 (the config&#39;s y_unit, u_unit).
+Operating pt: u0 = 0.003295644609209294, y0 = 0.022856844297616963 mm
               (removed from the data before identification: the controller
               works in deviations from them). Interface in absolute
               (engineering) units: r, y, u_sat and

@@ -247,9 +247,33 @@ pub fn generate(
     options: &CodegenOptions,
     meta: &GenerationMeta,
 ) -> Result<GeneratedCode, CodegenError> {
+    generate_with_units(controller, plant, options, meta, None)
+}
+
+/// [`generate`], with the units of u and y (measured data that state
+/// them: the config's `u_unit`, `y_unit`) in the header and the comments
+/// of the signals, the limits and the operating point. Without units the
+/// text is [`generate`]'s (the embedded valve's block is unchanged).
+pub fn generate_with_units(
+    controller: &DiscreteController,
+    plant: &PlantInterface,
+    options: &CodegenOptions,
+    meta: &GenerationMeta,
+    units: Option<&crate::dataset::Units>,
+) -> Result<GeneratedCode, CodegenError> {
     meta.validate()?;
+    if let Some(units) = units {
+        for (field, unit) in [("u_unit", &units.u), ("y_unit", &units.y)] {
+            if !unit.is_empty() && crate::dataset::check_unit(unit).is_err() {
+                return Err(CodegenError::Meta {
+                    field,
+                    reason: "must be a unit of ASCII letters, digits and / ^ . % _ -",
+                });
+            }
+        }
+    }
     let ir = ir::ControllerIr::build(controller, plant, options)?;
-    let pou = templates::render_pou(&ir, options, meta)?;
+    let pou = templates::render_pou(&ir, options, meta, units)?;
     let plcopen_xml = plcopen::render_xml(&pou, options, meta)?;
     Ok(GeneratedCode {
         st_source: pou.st_source,

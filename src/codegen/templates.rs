@@ -20,6 +20,7 @@ use super::ir::{Coefficient, ControllerIr, Operand, Product, StateLayout, Sum};
 use super::literals::{format_real_literal, typed_real_literal};
 use super::options::{CodegenOptions, CoefficientStorage, ElementType, Interface, LoopStyle};
 use super::{CodegenError, CostPerCall, GenerationMeta};
+use crate::dataset::Units;
 
 /// Products per line of an unrolled sum.
 const PRODUCTS_PER_LINE: usize = 4;
@@ -308,6 +309,33 @@ struct Header<'a> {
     /// The operating point (u0, y0) and the absolute limits
     /// (u0 + u_min, u0 + u_max), if any.
     operating_point: Option<OperatingPointText>,
+    /// The units of u and y (measured data that state them), if any.
+    units: Option<&'a Units>,
+}
+
+/// ` V` after a value of u or y; nothing for an unknown or dimensionless
+/// ("1") unit.
+fn value_unit(unit: &str) -> String {
+    if unit.is_empty() || unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+/// The units appended to the comments of the signals and limits.
+fn annotate_units(blocks: &mut [VarBlock], units: &Units) {
+    for var in blocks.iter_mut().flat_map(|b| b.vars.iter_mut()) {
+        let unit = match var.name.as_str() {
+            "r" | "y" | "e" | "e_prev" => &units.y,
+            "u" | "u_limited" | "u_sat" | "u_valve" | "u_sat_lin" | "u_abs" | "U_MIN" | "U_MAX"
+            | "U0" => &units.u,
+            _ => continue,
+        };
+        if !unit.is_empty() && !var.comment.is_empty() {
+            var.comment = format!("{}; in {unit}", var.comment);
+        }
+    }
 }
 
 /// The operating point as the header states it.
@@ -973,6 +1001,7 @@ pub(crate) fn render_pou(
     ir: &ControllerIr,
     options: &CodegenOptions,
     meta: &GenerationMeta,
+    units: Option<&Units>,
 ) -> Result<RenderedPou, CodegenError> {
     let printer = Printer {
         ir,
@@ -1112,11 +1141,14 @@ pub(crate) fn render_pou(
         operating_point: match ir.u_offset() {
             Some(_) => {
                 let op = ir.plant_interface().operating_point;
+                let (u, y) = units.map_or((String::new(), String::new()), |units| {
+                    (value_unit(&units.u), value_unit(&units.y))
+                });
                 Some(OperatingPointText {
-                    u0: op.u.to_string(),
-                    y0: op.y.to_string(),
-                    u_min: (op.u + ir.u_min()).to_string(),
-                    u_max: (op.u + ir.u_max()).to_string(),
+                    u0: format!("{}{u}", op.u),
+                    y0: format!("{}{y}", op.y),
+                    u_min: format!("{}{u}", op.u + ir.u_min()),
+                    u_max: format!("{}{u}", op.u + ir.u_max()),
                 })
             }
             None => None,
@@ -1136,10 +1168,14 @@ pub(crate) fn render_pou(
             }
             None => None,
         },
+        units,
     }
     .render()
     .map_err(render_error("header.txt"))?;
-    let var_blocks = var_blocks(&printer, options)?;
+    let mut var_blocks = var_blocks(&printer, options)?;
+    if let Some(units) = units {
+        annotate_units(&mut var_blocks, units);
+    }
     let mut st_source = FunctionBlock {
         header: &header,
         fb_name: &options.fb_name,

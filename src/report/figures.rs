@@ -3,7 +3,7 @@
 //! [`Figure`]; none does IO.
 
 use crate::antiwindup::EvaluationReport;
-use crate::dataset::Dataset;
+use crate::dataset::{Dataset, Units};
 use crate::ident::weight::UncertainModel;
 use crate::ident::{IdentifiedModel, ValidationReport};
 use crate::lti::StateSpace;
@@ -16,21 +16,86 @@ pub(crate) fn db(magnitude: f64) -> f64 {
     20.0 * magnitude.log10()
 }
 
+/// How the figures name u and y: the embedded valve's spool position (mm)
+/// and PWM duty (1), or measured data's y and u in the config's units
+/// (`u_unit`, `y_unit`; no unit where it gives none).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Signals {
+    pub valve: bool,
+    pub units: Units,
+}
+
+impl Signals {
+    /// The embedded valve's signals.
+    pub fn valve() -> Signals {
+        Signals {
+            valve: true,
+            units: Units {
+                u: "1".to_string(),
+                y: "mm".to_string(),
+            },
+        }
+    }
+
+    /// Measured signals in `units`.
+    pub fn measured(units: Units) -> Signals {
+        Signals {
+            valve: false,
+            units,
+        }
+    }
+
+    /// The axis label of y.
+    pub fn y_axis(&self) -> String {
+        if self.valve {
+            format!("spool position ({})", self.units.y)
+        } else {
+            Units::label("y", &self.units.y)
+        }
+    }
+
+    /// The axis label of u.
+    pub fn u_axis(&self) -> String {
+        if self.valve {
+            "PWM duty u (1)".to_string()
+        } else {
+            Units::label("u", &self.units.u)
+        }
+    }
+
+    /// The unit of G's gain: "mm per unit duty" on the valve.
+    pub fn plant_gain(&self) -> Option<String> {
+        let from = if self.valve { "duty" } else { "u" };
+        Units::per(&self.units.y, &self.units.u, from)
+    }
+
+    /// The unit of the controller's gain: "duty per mm" on the valve.
+    pub fn controller_gain(&self) -> Option<String> {
+        if self.valve {
+            return Some("duty per mm".to_string());
+        }
+        Units::per(&self.units.u, &self.units.y, "y")
+    }
+}
+
+/// `magnitude (dB, unit)`, or `magnitude (dB)` without a unit.
+fn magnitude_db(quantity: &str, unit: Option<String>) -> String {
+    match unit {
+        Some(unit) => format!("{quantity} (dB, {unit})"),
+        None => format!("{quantity} (dB)"),
+    }
+}
+
 /// Identification data set (paper Fig. 3): spool position above, PWM duty
-/// below.
-pub fn identification_data(data: &Dataset) -> Figure {
+/// below (y and u for measured data).
+pub fn identification_data(data: &Dataset, signals: &Signals) -> Figure {
     let t: Vec<f64> = (0..data.len()).map(|k| data.time(k)).collect();
     Figure::new(
         "Identification data set",
         vec![
-            Panel::new(
-                "time (s)",
-                &format!("spool position ({})", data.y_unit),
-                Scale::Linear,
-                Scale::Linear,
-            )
-            .with(Series::line("y", &t, &data.y, 0)),
-            Panel::new("time (s)", "PWM duty u (1)", Scale::Linear, Scale::Linear)
+            Panel::new("time (s)", &signals.y_axis(), Scale::Linear, Scale::Linear)
+                .with(Series::line("y", &t, &data.y, 0)),
+            Panel::new("time (s)", &signals.u_axis(), Scale::Linear, Scale::Linear)
                 .with(Series::line("u", &t, &data.u, 1)),
         ],
     )
@@ -39,7 +104,11 @@ pub fn identification_data(data: &Dataset) -> Figure {
 /// The Box–Jenkins model's simulated output against the validation data
 /// (paper Fig. 4). The simulation runs on the offset-free input and the
 /// operating point is added back.
-pub fn model_vs_validation(validation: &Dataset, model: &IdentifiedModel) -> Figure {
+pub fn model_vs_validation(
+    validation: &Dataset,
+    model: &IdentifiedModel,
+    signals: &Signals,
+) -> Figure {
     let t: Vec<f64> = (0..validation.len()).map(|k| validation.time(k)).collect();
     let u: Vec<f64> = validation
         .u
@@ -58,14 +127,9 @@ pub fn model_vs_validation(validation: &Dataset, model: &IdentifiedModel) -> Fig
             model.validation.fit_validation_nrmse
         ),
         vec![
-            Panel::new(
-                "time (s)",
-                &format!("spool position ({})", validation.y_unit),
-                Scale::Linear,
-                Scale::Linear,
-            )
-            .with(Series::line("measured", &t, &validation.y, 0))
-            .with(Series::dashed("model (simulation)", &t, &simulated, 1)),
+            Panel::new("time (s)", &signals.y_axis(), Scale::Linear, Scale::Linear)
+                .with(Series::line("measured", &t, &validation.y, 0))
+                .with(Series::dashed("model (simulation)", &t, &simulated, 1)),
         ],
     )
 }
@@ -127,7 +191,7 @@ pub fn residual_tests(report: &ValidationReport) -> Figure {
 }
 
 /// Bode diagram of G with its confidence band (paper Fig. 6).
-pub fn plant_bode(model: &UncertainModel) -> Figure {
+pub fn plant_bode(model: &UncertainModel, signals: &Signals) -> Figure {
     let k = model.sigma_multiple;
     let w = &model.omegas;
     let upper: Vec<f64> = model
@@ -153,7 +217,7 @@ pub fn plant_bode(model: &UncertainModel) -> Figure {
         });
     let mut magnitude_panel = Panel::new(
         "frequency (rad/s)",
-        "magnitude (dB, mm per unit duty)",
+        &magnitude_db("magnitude", signals.plant_gain()),
         Scale::Log,
         Scale::Linear,
     )
@@ -268,13 +332,18 @@ fn gain_db(system: &StateSpace, omegas: &[f64]) -> Vec<f64> {
 }
 
 /// The μ-controller's gain, full and reduced (paper Fig. 9).
-pub fn controller_gain(full: &StateSpace, reduced: &StateSpace, omegas: &[f64]) -> Figure {
+pub fn controller_gain(
+    full: &StateSpace,
+    reduced: &StateSpace,
+    omegas: &[f64],
+    signals: &Signals,
+) -> Figure {
     Figure::new(
         "Controller gain",
         vec![
             Panel::new(
                 "frequency (rad/s)",
-                "|K| (dB, duty per mm)",
+                &magnitude_db("|K|", signals.controller_gain()),
                 Scale::Log,
                 Scale::Linear,
             )
@@ -305,6 +374,7 @@ pub fn sensitivities(
     w_u: &StateSpace,
     omegas: &[f64],
     perturbations: usize,
+    signals: &Signals,
 ) -> Figure {
     use num_complex::Complex64;
     let response = |s: &StateSpace| -> Vec<Complex64> {
@@ -319,7 +389,7 @@ pub fn sensitivities(
         .with(Series::dashed("1/|W_e|", omegas, &inverse(w_e), 6));
     let mut ks_panel = Panel::new(
         "frequency (rad/s)",
-        "|KS| (dB, duty per mm)",
+        &magnitude_db("|KS|", signals.controller_gain()),
         Scale::Log,
         Scale::Linear,
     )
@@ -412,23 +482,29 @@ fn loop_axes(evaluation: &EvaluationReport) -> (&'static str, &'static str, &'st
     }
 }
 
-/// "y (mm)" on the valve, "y" on the model (whose units the data carry).
-fn with_unit(quantity: &str, unit: &str, valve: bool) -> String {
-    if valve {
-        format!("{quantity} ({unit})")
+/// The units of the closed-loop figures: the valve's mm and duty, or the
+/// data's (none where the config gives none).
+fn loop_units(evaluation: &EvaluationReport, signals: &Signals) -> Units {
+    if evaluation.plant.is_embedded_valve() {
+        Signals::valve().units
     } else {
-        quantity.to_string()
+        signals.units.clone()
     }
 }
 
-pub fn step_responses(evaluation: &EvaluationReport) -> Figure {
+pub fn step_responses(evaluation: &EvaluationReport, signals: &Signals) -> Figure {
     let (y_name, u_name, step_unit) = loop_axes(evaluation);
-    let valve = evaluation.plant.is_embedded_valve();
+    let units = loop_units(evaluation, signals);
+    let step_unit = if evaluation.plant.is_embedded_valve() {
+        step_unit.to_string()
+    } else {
+        Units::suffix(&units.y)
+    };
     let panel = |quantity: String| Panel::new("time (s)", &quantity, Scale::Linear, Scale::Linear);
-    let mut plain_y = panel(with_unit(&format!("{y_name}, plain"), "mm", valve));
-    let mut aw_y = panel(with_unit(&format!("{y_name}, anti-windup"), "mm", valve));
-    let mut plain_u = panel(with_unit(&format!("{u_name}, plain"), "1", valve));
-    let mut aw_u = panel(with_unit(&format!("{u_name}, anti-windup"), "1", valve));
+    let mut plain_y = panel(Units::label(&format!("{y_name}, plain"), &units.y));
+    let mut aw_y = panel(Units::label(&format!("{y_name}, anti-windup"), &units.y));
+    let mut plain_u = panel(Units::label(&format!("{u_name}, plain"), &units.u));
+    let mut aw_u = panel(Units::label(&format!("{u_name}, anti-windup"), &units.u));
     for (k, step) in evaluation.steps.iter().enumerate() {
         let label = format!("{}{step_unit}", step.amplitude_mm);
         let (p, a) = (&step.plain.trace, &step.anti_windup.trace);
@@ -446,13 +522,13 @@ pub fn step_responses(evaluation: &EvaluationReport) -> Figure {
 }
 
 /// The band-limited random reference, plain and anti-windup (paper Fig. 13).
-pub fn random_reference(evaluation: &EvaluationReport) -> Figure {
+pub fn random_reference(evaluation: &EvaluationReport, signals: &Signals) -> Figure {
     let (p, a) = (
         &evaluation.random_plain.trace,
         &evaluation.random_anti_windup.trace,
     );
     let (y_name, u_name, _) = loop_axes(evaluation);
-    let valve = evaluation.plant.is_embedded_valve();
+    let units = loop_units(evaluation, signals);
     Figure::new(
         &format!(
             "Band-limited random reference on {}",
@@ -461,7 +537,7 @@ pub fn random_reference(evaluation: &EvaluationReport) -> Figure {
         vec![
             Panel::new(
                 "time (s)",
-                &with_unit(y_name, "mm", valve),
+                &Units::label(y_name, &units.y),
                 Scale::Linear,
                 Scale::Linear,
             )
@@ -470,7 +546,7 @@ pub fn random_reference(evaluation: &EvaluationReport) -> Figure {
             .with(Series::line("anti-windup", &a.t, &a.y, 1)),
             Panel::new(
                 "time (s)",
-                &with_unit(u_name, "1", valve),
+                &Units::label(u_name, &units.u),
                 Scale::Linear,
                 Scale::Linear,
             )
@@ -569,8 +645,21 @@ mod tests {
     #[test]
     fn identification_figure_has_labelled_axes() {
         let data = Dataset::new(0.01, vec![0.0, 0.5, -0.5], vec![0.0, 1.0, 2.0]).unwrap();
-        let svg = super::super::plot::render_svg(&identification_data(&data)).unwrap();
+        let svg =
+            super::super::plot::render_svg(&identification_data(&data, &Signals::valve())).unwrap();
         assert!(svg.contains("spool position (mm)"));
         assert!(svg.contains("PWM duty u (1)"));
+        let dryer = Signals::measured(Units {
+            u: "V".to_string(),
+            y: "degC".to_string(),
+        });
+        let svg = super::super::plot::render_svg(&identification_data(&data, &dryer)).unwrap();
+        assert!(svg.contains("y (degC)") && svg.contains("u (V)"), "{svg}");
+        assert_eq!(dryer.plant_gain().as_deref(), Some("degC per V"));
+        assert_eq!(dryer.controller_gain().as_deref(), Some("V per degC"));
+        assert_eq!(
+            Signals::valve().plant_gain().as_deref(),
+            Some("mm per unit duty")
+        );
     }
 }

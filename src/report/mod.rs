@@ -518,16 +518,21 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
     let unc = &run.identification.uncertain;
     let s = &run.synthesis;
     let omegas = &s.dk.omegas;
+    let signals = signals(run);
     let mut out = vec![
         (
             "identification_data.svg",
             "Identification data set (paper Fig. 3)".to_string(),
-            figures::identification_data(&run.data.estimation),
+            figures::identification_data(&run.data.estimation, &signals),
         ),
         (
             "model_vs_validation.svg",
             "Box–Jenkins model against the validation data (paper Fig. 4)".to_string(),
-            figures::model_vs_validation(&run.data.validation, &run.identification.model),
+            figures::model_vs_validation(
+                &run.data.validation,
+                &run.identification.model,
+                &signals,
+            ),
         ),
         (
             "residual_tests.svg",
@@ -537,7 +542,7 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
         (
             "plant_bode.svg",
             "Bode diagram of G with σ bands (paper Fig. 6)".to_string(),
-            figures::plant_bode(unc),
+            figures::plant_bode(unc, &signals),
         ),
         (
             "weight_fit.svg",
@@ -552,7 +557,7 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
         (
             "controller_gain.svg",
             "Gain of the μ-controller, full and reduced (paper Fig. 9)".to_string(),
-            figures::controller_gain(&s.dk.controller.k, &s.reduced.k, omegas),
+            figures::controller_gain(&s.dk.controller.k, &s.reduced.k, omegas, &signals),
         ),
         (
             "hankel_singular_values.svg",
@@ -563,12 +568,12 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
             "step_responses.svg",
             "Nonlinear step responses and control actions, plain and anti-windup (paper Figs. 12, 14, 15)"
                 .to_string(),
-            figures::step_responses(&run.antiwindup.evaluation),
+            figures::step_responses(&run.antiwindup.evaluation, &signals),
         ),
         (
             "random_reference.svg",
             "Band-limited random reference (paper Fig. 13)".to_string(),
-            figures::random_reference(&run.antiwindup.evaluation),
+            figures::random_reference(&run.antiwindup.evaluation, &signals),
         ),
         (
             "design_check.svg",
@@ -586,11 +591,22 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
                 "sensitivities.svg",
                 "S and KS against the inverse weights, nominal and perturbed (paper Figs. 10, 11)"
                     .to_string(),
-                figures::sensitivities(&s.g, &s.w_m, &s.reduced.k, &w_e, &w_u, omegas, 8),
+                figures::sensitivities(&s.g, &s.w_m, &s.reduced.k, &w_e, &w_u, omegas, 8, &signals),
             ),
         );
     }
     out
+}
+
+/// The signals of the run's figures: the embedded valve's, or the
+/// measured data's in their units.
+pub fn signals(run: &Run) -> figures::Signals {
+    match run.data.source {
+        DataSource::EmbeddedPlant => figures::Signals::valve(),
+        DataSource::Measured { .. } => {
+            figures::Signals::measured(crate::dataset::Units::of(&run.data.estimation))
+        }
+    }
 }
 
 fn trace_csv(trace: &Trace) -> Vec<u8> {
@@ -744,18 +760,33 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
         t
     };
     let on_valve = report.evaluation.model_plan.is_none();
+    // The data's units (the config's u_unit, y_unit); the valve's are mm
+    // and duty.
+    let measured = matches!(report.data.source, DataSource::Measured { .. });
+    let y_unit = report.data.y_unit.as_str();
+    let signals = if measured {
+        figures::Signals::measured(crate::dataset::Units {
+            u: report.data.u_unit.clone(),
+            y: y_unit.to_string(),
+        })
+    } else {
+        figures::Signals::valve()
+    };
+    let model_step = crate::dataset::Units::label("step (y − y0)", y_unit);
     let mut steps = Table::new(
         &format!(
             "Step tests on {} (overshoot %, rise and settling s, steady-state error and ripple{})",
             report.evaluation.plant,
-            if on_valve { " mm" } else { " in y's units" }
+            if on_valve {
+                " mm".to_string()
+            } else if y_unit.is_empty() {
+                " in y's units".to_string()
+            } else {
+                format!(" in {y_unit}")
+            }
         ),
         &[
-            if on_valve {
-                "step (mm)"
-            } else {
-                "step (y − y0)"
-            },
+            if on_valve { "step (mm)" } else { &model_step },
             "controller",
             "overshoot",
             "rise",
@@ -789,9 +820,14 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
     let design = &report.evaluation.design_loop;
     let mut design_loop = Table::new(
         &format!(
-            "Linear design loop K·G on the design model, unit step, no limits ({} s); the discrete loop's u reaches its limit for steps above {} mm",
+            "Linear design loop K·G on the design model, unit step, no limits ({} s); the discrete loop's u reaches its limit for steps above {}{}",
             design.duration,
-            f(design.saturation_onset_step, 2)
+            f(design.saturation_onset_step, 2),
+            if measured {
+                crate::dataset::Units::suffix(y_unit)
+            } else {
+                " mm".to_string()
+            }
         ),
         &[
             "controller",
@@ -799,7 +835,15 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             "rise s",
             "settling s",
             "peak at s",
-            "peak |u| per mm",
+            &if measured {
+                if y_unit.is_empty() {
+                    "peak |u| per unit step".to_string()
+                } else {
+                    format!("peak |u| per {y_unit}")
+                }
+            } else {
+                "peak |u| per mm".to_string()
+            },
         ],
     );
     for (name, step) in [
@@ -843,7 +887,11 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
         v.ideal_deviation_relative_to_range,
         report.code.software_in_the_loop.plant,
         report.code.software_in_the_loop.step_mm,
-        if on_valve { " mm" } else { "" },
+        if on_valve {
+            " mm".to_string()
+        } else {
+            crate::dataset::Units::suffix(y_unit)
+        },
         report.code.software_in_the_loop.samples,
         if report.code.software_in_the_loop.bit_identical {
             "interpreter and reference bit-identical"
@@ -868,14 +916,19 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             c.note.clone().unwrap_or_default(),
         ]);
     }
+    let (mean_u, mean_y, rms_u) = (
+        crate::dataset::Units::label("mean u", &report.data.u_unit),
+        crate::dataset::Units::label("mean y", &report.data.y_unit),
+        crate::dataset::Units::label("RMS u", &report.data.u_unit),
+    );
     let mut coverage = Table::new(
         "Records for the uncertainty bound: their deviation |G_a/G − 1| from G in the band each excites, and how |W_M| covers it",
         &[
             "record",
             "samples",
-            "mean u",
-            "mean y",
-            "RMS u",
+            &mean_u,
+            &mean_y,
+            &rms_u,
             "band (rad/s)",
             "peak deviation",
             "covered",
@@ -984,8 +1037,11 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             Section {
                 title: "Uncertainty model".into(),
                 paragraphs: vec![format!(
-                    "|G(1)| = {:.4} mm per unit duty. W_M of order {} covers {}σ_|G|/|G| after a scale of {:.3}; worst over-bound {:.3}.",
+                    "|G(1)| = {:.4}{}. W_M of order {} covers {}σ_|G|/|G| after a scale of {:.3}; worst over-bound {:.3}.",
                     report.uncertainty.g_dc_gain,
+                    signals
+                        .plant_gain()
+                        .map_or_else(String::new, |unit| format!(" {unit}")),
                     report.uncertainty.w_m.den.len().saturating_sub(1),
                     report.uncertainty.sigma_multiple,
                     report.uncertainty.scale_applied,
