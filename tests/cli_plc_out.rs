@@ -282,7 +282,7 @@ fn measured_data_block_sits_at_the_records_operating_point() {
     let header_y0 = st
         .lines()
         .find_map(|l| l.split("y0 = ").nth(1))
-        .and_then(|rest| rest.split(',').next())
+        .and_then(|rest| rest.split([',', ' ']).next())
         .expect("y0 in the header")
         .trim()
         .parse::<f64>()

@@ -171,3 +171,133 @@ fn muplc_run_on_the_dryer_writes_a_report_in_its_context() {
     assert!(!steps.contains("spool position"));
     assert!(dir.path().join("plc-out/dryer/mu_controller.st").exists());
 }
+
+/// The committed block for the dryer (`plc-out/dryer/`, which
+/// `tests/cli_plc_out.rs` shows is what `muplc run` writes) states the
+/// data's units and constants: the operating point U0 and the header's
+/// u0, y0 are the estimation half's means computed here from the CSV, the
+/// limits are `[antiwindup] u_min`, `u_max` as deviations and u0 + them
+/// absolute, each in the config's units (V for both the heater voltage
+/// and the thermocouple's reading).
+#[test]
+fn the_dryer_block_states_its_units_operating_point_and_limits() {
+    let config = Config::load(&config_path()).expect("examples/dryer.toml");
+    assert_eq!(config.u_unit.as_deref(), Some("V"));
+    assert_eq!(config.y_unit.as_deref(), Some("V"));
+    let st = std::fs::read_to_string(root().join("plc-out/dryer/mu_controller.st")).expect("st");
+    let (u, y) = columns();
+    let (u0, y0) = (mean(&u[..500]), mean(&y[..500]));
+    let declared = |name: &str| -> (f64, String) {
+        let line = st
+            .lines()
+            .find(|l| l.trim_start().starts_with(&format!("{name} : REAL := ")))
+            .unwrap_or_else(|| panic!("no constant {name}"));
+        let value = line
+            .split(":= ")
+            .nth(1)
+            .and_then(|v| v.split(';').next())
+            .expect("value");
+        (value.parse().expect("number"), line.to_string())
+    };
+    let (stored_u0, line) = declared("U0");
+    // REAL: the f64 mean rounded to f32.
+    assert_eq!(stored_u0 as f32, u0 as f32, "{line}");
+    assert!(line.ends_with("; in V *)"), "{line}");
+    let aw = &config.antiwindup;
+    for (name, limit) in [("U_MIN", aw.u_min), ("U_MAX", aw.u_max)] {
+        let (value, line) = declared(name);
+        assert_eq!(value, limit, "{line}");
+        assert!(line.ends_with("; in V *)"), "{line}");
+    }
+    // The header's operating point and limits: shortest round-trip f64.
+    let header_value = |after: &str| -> f64 {
+        let start = st.find(after).unwrap_or_else(|| panic!("no {after:?}")) + after.len();
+        let text: String = st[start..]
+            .chars()
+            .take_while(|c| !c.is_whitespace() && *c != ',')
+            .collect();
+        text.parse().unwrap_or_else(|_| panic!("{after:?}: {text}"))
+    };
+    assert!((header_value("u0 = ") - u0).abs() < 1e-12);
+    assert!((header_value("y0 = ") - y0).abs() < 1e-12);
+    assert!(st.contains(&format!(
+        "u0 = {} V, y0 = {} V",
+        header_value("u0 = "),
+        header_value("y0 = ")
+    )));
+    let absolute = format!(
+        "{} V and {} V absolute",
+        header_value("u0 = ") + aw.u_min,
+        header_value("u0 = ") + aw.u_max
+    );
+    assert!(st.contains(&absolute), "no `{absolute}`");
+    assert!(
+        st.contains("Units       : r, y and e in V; u, u_limited, u_min, u_max,"),
+        "the header states the units"
+    );
+    for signal in [
+        "r : REAL; (* reference r[k]; in V *)",
+        "y : REAL; (* measurement y[k]; in V *)",
+    ] {
+        assert!(st.contains(signal), "no `{signal}`");
+    }
+}
+
+/// The report of a run on measured data labels its figures in the data's
+/// units, and a header annotation that disagrees with the config is
+/// refused naming the file.
+#[test]
+fn measured_units_label_the_figures_and_a_disagreeing_header_is_refused() {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let (u, y) = columns();
+    let mut csv = String::from("t[s],u[V],y[degC]\n");
+    for k in 0..u.len() {
+        csv.push_str(&format!("{},{},{}\n", k as f64 * 0.08, u[k], y[k]));
+    }
+    std::fs::write(dir.path().join("dryer.csv"), csv).expect("write");
+    let text = std::fs::read_to_string(config_path()).expect("config");
+    let text = text.replace("../tests/data/daisy-dryer/dryer.csv", "dryer.csv");
+    let config = dir.path().join("dryer.toml");
+    std::fs::write(&config, &text).expect("write");
+    let output = Command::new(env!("CARGO_BIN_EXE_muplc"))
+        .current_dir(dir.path())
+        .args(["--quiet", "run"])
+        .arg(&config)
+        .output()
+        .expect("run");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("dryer.csv") && stderr.contains("`degC`") && stderr.contains("y_unit"),
+        "{stderr}"
+    );
+    std::fs::write(&config, text.replace("y_unit = \"V\"", "y_unit = \"degC\"")).expect("write");
+    let output = Command::new(env!("CARGO_BIN_EXE_muplc"))
+        .current_dir(dir.path())
+        .args(["--quiet", "run"])
+        .arg(&config)
+        .output()
+        .expect("run");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report = dir.path().join("muplc-out/dryer");
+    let figure =
+        |name: &str| std::fs::read_to_string(report.join("figures").join(name)).expect(name);
+    let data = figure("identification_data.svg");
+    assert!(data.contains("y (degC)") && data.contains("u (V)"));
+    assert!(figure("plant_bode.svg").contains("degC per V"));
+    assert!(figure("controller_gain.svg").contains("V per degC"));
+    let steps = figure("step_responses.svg");
+    assert!(steps.contains("y − y0, plain (degC)") && steps.contains("applied u − u0, plain (V)"));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report.join("report.json")).expect("json"))
+            .expect("json");
+    assert_eq!(json["data"]["u_unit"], "V");
+    assert_eq!(json["data"]["y_unit"], "degC");
+    let st =
+        std::fs::read_to_string(dir.path().join("plc-out/dryer/mu_controller.st")).expect("st");
+    assert!(st.contains("(* measurement y[k]; in degC *)"));
+}
