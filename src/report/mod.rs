@@ -591,7 +591,15 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
                 "sensitivities.svg",
                 "S and KS against the inverse weights, nominal and perturbed (paper Figs. 10, 11)"
                     .to_string(),
-                figures::sensitivities(&s.g, &s.w_m, &s.reduced.k, &w_e, &w_u, omegas, 8, &signals),
+                figures::sensitivities(
+                    &s.g,
+                    &s.w_m,
+                    &s.reduced.k,
+                    (&w_e, &w_u),
+                    omegas,
+                    8,
+                    &signals,
+                ),
             ),
         );
     }
