@@ -1124,13 +1124,15 @@ fn config_prints_the_effective_config_which_parses_back() {
     assert!(output.status.success());
     let text = String::from_utf8(output.stdout).expect("utf-8");
     let measured = muplc::config::Config::from_toml_str(&text, "stdout").expect("parses");
-    // The example changes the name, the data files, the plant of the
+    // The example changes the name, the data files and their units, the plant of the
     // closed-loop tests (its data come from the embedded valve) and the
     // γ back-off, nothing else.
     let mut expected = muplc::config::Config {
         name: "measured_data".to_string(),
         data: Some("data/spool_valve_measured.csv".into()),
         validation_data: Some("data/spool_valve_measured_validation.csv".into()),
+        u_unit: Some("1".to_string()),
+        y_unit: Some("mm".to_string()),
         ..muplc::config::Config::default()
     };
     expected.evaluation.plant = muplc::antiwindup::EvaluationPlant::EmbeddedValve;
