@@ -20,6 +20,7 @@ use super::ir::{Coefficient, ControllerIr, Operand, Product, StateLayout, Sum};
 use super::literals::{format_real_literal, typed_real_literal};
 use super::options::{CodegenOptions, CoefficientStorage, ElementType, Interface, LoopStyle};
 use super::{CodegenError, CostPerCall, GenerationMeta};
+use crate::dataset::Units;
 
 /// Products per line of an unrolled sum.
 const PRODUCTS_PER_LINE: usize = 4;
@@ -326,6 +327,8 @@ struct Header<'a> {
     operating_point: Option<OperatingPointText>,
     /// The prefilter's τ, a and g (LREAL literals of the design), if any.
     prefilter: Option<PrefilterText>,
+    /// The units of u and y (measured data that state them), if any.
+    units: Option<&'a Units>,
 }
 
 /// The prefilter as the header states it.
@@ -334,6 +337,31 @@ struct PrefilterText {
     samples: String,
     pole: String,
     gain: String,
+}
+
+/// ` V` after a value of u or y; nothing for an unknown or dimensionless
+/// ("1") unit.
+fn value_unit(unit: &str) -> String {
+    if unit.is_empty() || unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+/// The units appended to the comments of the signals and limits.
+fn annotate_units(blocks: &mut [VarBlock], units: &Units) {
+    for var in blocks.iter_mut().flat_map(|b| b.vars.iter_mut()) {
+        let unit = match var.name.as_str() {
+            "r" | "r_f" | "y" | "e" | "e_prev" => &units.y,
+            "u" | "u_limited" | "u_sat" | "u_valve" | "u_sat_lin" | "u_abs" | "U_MIN" | "U_MAX"
+            | "U0" => &units.u,
+            _ => continue,
+        };
+        if !unit.is_empty() && !var.comment.is_empty() {
+            var.comment = format!("{}; in {unit}", var.comment);
+        }
+    }
 }
 
 /// The operating point as the header states it.
@@ -1021,6 +1049,7 @@ pub(crate) fn render_pou(
     ir: &ControllerIr,
     options: &CodegenOptions,
     meta: &GenerationMeta,
+    units: Option<&Units>,
 ) -> Result<RenderedPou, CodegenError> {
     let printer = Printer {
         ir,
@@ -1176,11 +1205,14 @@ pub(crate) fn render_pou(
         operating_point: match ir.u_offset() {
             Some(_) => {
                 let op = ir.plant_interface().operating_point;
+                let (u, y) = units.map_or((String::new(), String::new()), |units| {
+                    (value_unit(&units.u), value_unit(&units.y))
+                });
                 Some(OperatingPointText {
-                    u0: op.u.to_string(),
-                    y0: op.y.to_string(),
-                    u_min: (op.u + ir.u_min()).to_string(),
-                    u_max: (op.u + ir.u_max()).to_string(),
+                    u0: format!("{}{u}", op.u),
+                    y0: format!("{}{y}", op.y),
+                    u_min: format!("{}{u}", op.u + ir.u_min()),
+                    u_max: format!("{}{u}", op.u + ir.u_max()),
                 })
             }
             None => None,
@@ -1220,10 +1252,14 @@ pub(crate) fn render_pou(
             }
             None => None,
         },
+        units,
     }
     .render()
     .map_err(render_error("header.txt"))?;
-    let var_blocks = var_blocks(&printer, options)?;
+    let mut var_blocks = var_blocks(&printer, options)?;
+    if let Some(units) = units {
+        annotate_units(&mut var_blocks, units);
+    }
     let mut st_source = FunctionBlock {
         header: &header,
         fb_name: &options.fb_name,

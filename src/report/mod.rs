@@ -91,6 +91,67 @@ pub struct UncertaintySummary {
     pub worst_under_bound: f64,
     pub worst_over_bound: f64,
     pub scale_applied: f64,
+    /// Per further record (other amplitudes of the embedded valve, or the
+    /// records of `data` after the first): its deviation from G and how
+    /// |W_M| covers it.
+    pub coverage: Vec<CoverageRow>,
+}
+
+/// How |W_M| covers one record's deviation |Ĝ_a/G − 1| ([`crate::ident::coverage`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct CoverageRow {
+    pub label: String,
+    pub samples: usize,
+    /// The record's means of u (the controller's coordinates) and y: its
+    /// operating point, next to the model's (u₀, y₀).
+    pub mean_u: f64,
+    pub mean_y: f64,
+    /// RMS of u about its mean: the record's excitation amplitude.
+    pub rms_u: f64,
+    /// The band the record excites (rad/s); null if its input has no power.
+    pub band_low: Option<f64>,
+    pub band_high: Option<f64>,
+    pub points_in_band: usize,
+    pub points_covered: usize,
+    pub fraction_covered: f64,
+    pub peak_deviation: f64,
+    /// max over the band of d_a/|W_M| (≤ 1: covered everywhere).
+    pub worst_ratio: f64,
+    pub worst_omega: f64,
+}
+
+impl CoverageRow {
+    fn of(
+        coverage: &crate::ident::coverage::Coverage,
+        deviation: Option<&crate::ident::coverage::RecordDeviation>,
+        record: Option<&crate::ident::CoverageRecord>,
+    ) -> Self {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let (samples, mean_u, mean_y, rms_u) =
+            record.map_or((0, f64::NAN, f64::NAN, f64::NAN), |r| {
+                let (u, y) = (&r.data.u, &r.data.y);
+                let mu = mean(u);
+                let rms = (u.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / u.len().max(1) as f64)
+                    .sqrt();
+                (u.len(), mu, mean(y), rms)
+            });
+        let band = deviation.and_then(|d| d.band);
+        CoverageRow {
+            label: coverage.label.clone(),
+            samples,
+            mean_u,
+            mean_y,
+            rms_u,
+            band_low: band.map(|b| b.low),
+            band_high: band.map(|b| b.high),
+            points_in_band: coverage.points_in_band,
+            points_covered: coverage.points_covered,
+            fraction_covered: coverage.fraction_covered,
+            peak_deviation: coverage.peak_deviation,
+            worst_ratio: coverage.worst_ratio,
+            worst_omega: coverage.worst_omega,
+        }
+    }
 }
 
 /// One row of the D-K table; a failed iteration has null figures where its
@@ -330,6 +391,18 @@ pub fn summarize(config: &Config, run: &Run) -> RunReport {
             worst_under_bound: unc.worst_under_bound,
             worst_over_bound: unc.worst_over_bound,
             scale_applied: unc.scale_applied,
+            coverage: unc
+                .coverage
+                .iter()
+                .map(|c| {
+                    let find = |label: &str| label == c.label;
+                    CoverageRow::of(
+                        c,
+                        unc.deviations.iter().find(|d| find(&d.label)),
+                        run.data.uncertainty_records.iter().find(|r| find(&r.label)),
+                    )
+                })
+                .collect(),
         },
         synthesis: SynthesisSummary {
             plant_order: run.synthesis.plant.p.order(),
@@ -455,16 +528,21 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
     let unc = &run.identification.uncertain;
     let s = &run.synthesis;
     let omegas = &s.dk.omegas;
+    let signals = signals(run);
     let mut out = vec![
         (
             "identification_data.svg",
             "Identification data set (paper Fig. 3)".to_string(),
-            figures::identification_data(&run.data.estimation),
+            figures::identification_data(&run.data.estimation, &signals),
         ),
         (
             "model_vs_validation.svg",
             "Box–Jenkins model against the validation data (paper Fig. 4)".to_string(),
-            figures::model_vs_validation(&run.data.validation, &run.identification.model),
+            figures::model_vs_validation(
+                &run.data.validation,
+                &run.identification.model,
+                &signals,
+            ),
         ),
         (
             "residual_tests.svg",
@@ -474,7 +552,7 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
         (
             "plant_bode.svg",
             "Bode diagram of G with σ bands (paper Fig. 6)".to_string(),
-            figures::plant_bode(unc),
+            figures::plant_bode(unc, &signals),
         ),
         (
             "weight_fit.svg",
@@ -489,7 +567,7 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
         (
             "controller_gain.svg",
             "Gain of the μ-controller, full and reduced (paper Fig. 9)".to_string(),
-            figures::controller_gain(&s.dk.controller.k, &s.reduced.k, omegas),
+            figures::controller_gain(&s.dk.controller.k, &s.reduced.k, omegas, &signals),
         ),
         (
             "hankel_singular_values.svg",
@@ -500,12 +578,12 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
             "step_responses.svg",
             "Nonlinear step responses and control actions, plain and anti-windup (paper Figs. 12, 14, 15)"
                 .to_string(),
-            figures::step_responses(&run.antiwindup.evaluation),
+            figures::step_responses(&run.antiwindup.evaluation, &signals),
         ),
         (
             "random_reference.svg",
             "Band-limited random reference (paper Fig. 13)".to_string(),
-            figures::random_reference(&run.antiwindup.evaluation),
+            figures::random_reference(&run.antiwindup.evaluation, &signals),
         ),
         (
             "design_check.svg",
@@ -523,11 +601,30 @@ pub fn run_figures(config: &Config, run: &Run) -> Vec<(&'static str, String, Fig
                 "sensitivities.svg",
                 "S and KS against the inverse weights, nominal and perturbed (paper Figs. 10, 11)"
                     .to_string(),
-                figures::sensitivities(&s.g, &s.w_m, &s.reduced.k, &w_e, &w_u, omegas, 8),
+                figures::sensitivities(
+                    &s.g,
+                    &s.w_m,
+                    &s.reduced.k,
+                    (&w_e, &w_u),
+                    omegas,
+                    8,
+                    &signals,
+                ),
             ),
         );
     }
     out
+}
+
+/// The signals of the run's figures: the embedded valve's, or the
+/// measured data's in their units.
+pub fn signals(run: &Run) -> figures::Signals {
+    match run.data.source {
+        DataSource::EmbeddedPlant => figures::Signals::valve(),
+        DataSource::Measured { .. } => {
+            figures::Signals::measured(crate::dataset::Units::of(&run.data.estimation))
+        }
+    }
 }
 
 fn trace_csv(trace: &Trace) -> Vec<u8> {
@@ -681,18 +778,33 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
         t
     };
     let on_valve = report.evaluation.model_plan.is_none();
+    // The data's units (the config's u_unit, y_unit); the valve's are mm
+    // and duty.
+    let measured = matches!(report.data.source, DataSource::Measured { .. });
+    let y_unit = report.data.y_unit.as_str();
+    let signals = if measured {
+        figures::Signals::measured(crate::dataset::Units {
+            u: report.data.u_unit.clone(),
+            y: y_unit.to_string(),
+        })
+    } else {
+        figures::Signals::valve()
+    };
+    let model_step = crate::dataset::Units::label("step (y − y0)", y_unit);
     let mut steps = Table::new(
         &format!(
             "Step tests on {} (overshoot %, rise and settling s, steady-state error and ripple{})",
             report.evaluation.plant,
-            if on_valve { " mm" } else { " in y's units" }
+            if on_valve {
+                " mm".to_string()
+            } else if y_unit.is_empty() {
+                " in y's units".to_string()
+            } else {
+                format!(" in {y_unit}")
+            }
         ),
         &[
-            if on_valve {
-                "step (mm)"
-            } else {
-                "step (y − y0)"
-            },
+            if on_valve { "step (mm)" } else { &model_step },
             "controller",
             "overshoot",
             "rise",
@@ -726,9 +838,14 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
     let design = &report.evaluation.design_loop;
     let mut design_loop = Table::new(
         &format!(
-            "Linear design loop K·G on the design model, unit step, no limits ({} s); the discrete loop's u reaches its limit for steps above {} mm",
+            "Linear design loop K·G on the design model, unit step, no limits ({} s); the discrete loop's u reaches its limit for steps above {}{}",
             design.duration,
-            f(design.saturation_onset_step, 2)
+            f(design.saturation_onset_step, 2),
+            if measured {
+                crate::dataset::Units::suffix(y_unit)
+            } else {
+                " mm".to_string()
+            }
         ),
         &[
             "controller",
@@ -736,7 +853,15 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             "rise s",
             "settling s",
             "peak at s",
-            "peak |u| per mm",
+            &if measured {
+                if y_unit.is_empty() {
+                    "peak |u| per unit step".to_string()
+                } else {
+                    format!("peak |u| per {y_unit}")
+                }
+            } else {
+                "peak |u| per mm".to_string()
+            },
         ],
     );
     for (name, step) in [
@@ -780,7 +905,11 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
         v.ideal_deviation_relative_to_range,
         report.code.software_in_the_loop.plant,
         report.code.software_in_the_loop.step_mm,
-        if on_valve { " mm" } else { "" },
+        if on_valve {
+            " mm".to_string()
+        } else {
+            crate::dataset::Units::suffix(y_unit)
+        },
         report.code.software_in_the_loop.samples,
         if report.code.software_in_the_loop.bit_identical {
             "interpreter and reference bit-identical"
@@ -803,6 +932,47 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             c.key.clone().unwrap_or_default(),
             if c.passed { "pass" } else { "FAIL" }.to_string(),
             c.note.clone().unwrap_or_default(),
+        ]);
+    }
+    let (mean_u, mean_y, rms_u) = (
+        crate::dataset::Units::label("mean u", &report.data.u_unit),
+        crate::dataset::Units::label("mean y", &report.data.y_unit),
+        crate::dataset::Units::label("RMS u", &report.data.u_unit),
+    );
+    let mut coverage = Table::new(
+        "Records for the uncertainty bound: their deviation |G_a/G − 1| from G in the band each excites, and how |W_M| covers it",
+        &[
+            "record",
+            "samples",
+            &mean_u,
+            &mean_y,
+            &rms_u,
+            "band (rad/s)",
+            "peak deviation",
+            "covered",
+            "worst d/|W_M|",
+            "at (rad/s)",
+        ],
+    );
+    for c in &report.uncertainty.coverage {
+        coverage = coverage.row(vec![
+            c.label.clone(),
+            c.samples.to_string(),
+            format!("{:.4}", c.mean_u),
+            format!("{:.4}", c.mean_y),
+            format!("{:.4}", c.rms_u),
+            match (c.band_low, c.band_high) {
+                (Some(low), Some(high)) => format!("{low:.3}–{high:.1}"),
+                _ => "none".to_string(),
+            },
+            format!("{:.1} %", 100.0 * c.peak_deviation),
+            format!(
+                "{:.0} % of {} points",
+                100.0 * c.fraction_covered,
+                c.points_in_band
+            ),
+            f(c.worst_ratio, 3),
+            f(c.worst_omega, 2),
         ]);
     }
     let residual = &id.validation.residuals;
@@ -885,14 +1055,21 @@ fn index_page(report: &RunReport, figures: &[(String, String)]) -> IndexPage {
             Section {
                 title: "Uncertainty model".into(),
                 paragraphs: vec![format!(
-                    "|G(1)| = {:.4} mm per unit duty. W_M of order {} covers {}σ_|G|/|G| after a scale of {:.3}; worst over-bound {:.3}.",
+                    "|G(1)| = {:.4}{}. W_M of order {} covers {}σ_|G|/|G| after a scale of {:.3}; worst over-bound {:.3}.",
                     report.uncertainty.g_dc_gain,
+                    signals
+                        .plant_gain()
+                        .map_or_else(String::new, |unit| format!(" {unit}")),
                     report.uncertainty.w_m.den.len().saturating_sub(1),
                     report.uncertainty.sigma_multiple,
                     report.uncertainty.scale_applied,
                     report.uncertainty.worst_over_bound
                 )],
-                tables: vec![],
+                tables: if report.uncertainty.coverage.is_empty() {
+                    vec![]
+                } else {
+                    vec![coverage]
+                },
                 figures: figure_refs(&["plant_bode.svg", "weight_fit.svg"]),
             },
             Section {
