@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 79a621b72261ab67242e2463bfe685f8605ca8bcff428d5948dd441e244aa6a0
+    Config hash : 4abb26405e6ed58a32565102732722d45279dded724f944551d5df6da5b82876
     Source      : dryer: mu-controller of order 18 reduced to 5, anti-windup M = 0
 
     Sample time : Ts = 0.080000000000000002 s. Call this block exactly once per Ts, from a

@@ -535,7 +535,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : 65fc219db7a032a45878ef4f39c334d07ae8eec86eae9a8b198aa5bcc9ead861
+Config hash : 8c7af504818f672ed929e0b0001e1bf25f44b1baf19ee59feff3518a5cd47ffb
 Source      : measured_data: mu-controller of order 22 reduced to 7, anti-windup M = B2 + H12
 
 Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 0399df66cb9b52e539ac0bdae01dd195aeab88b850dafbdcf6442a0c4f847f24
+    Config hash : 76131916f4c7c833a0ab4a200d265d0d849bb9469faa9623c74b44defc201a1d
     Source      : prefilter: mu-controller of order 20 reduced to 6, anti-windup M = B2 + H12
 
     Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a
