@@ -777,11 +777,7 @@ fn run(global: Global, config_path: Option<&Path>) -> Result<(), Failure> {
             "step tests on {} (overshoot %, plain → anti-windup; plain: saturated share of samples, peak |u|):",
             evaluation.plant.label()
         );
-        let unit = if evaluation.plant.is_embedded_valve() {
-            " mm"
-        } else {
-            ""
-        };
+        let unit = pipeline::unit_suffix(&pipeline::output_unit(&config, &evaluation.plant));
         for s in &evaluation.steps {
             println!(
                 "  {:>7.4}{unit}: {:>6.1} → {:>6.1}   {:>5.1} %  {:>5.2}",
@@ -794,7 +790,7 @@ fn run(global: Global, config_path: Option<&Path>) -> Result<(), Failure> {
         }
         let design = &run.antiwindup.design_loop;
         println!(
-            "linear design loop K·G (unit step, no limits): overshoot {:.1} % full order, {:.1} % reduced, {:.1} % discrete; its u saturates above {:.2} mm",
+            "linear design loop K·G (unit step, no limits): overshoot {:.1} % full order, {:.1} % reduced, {:.1} % discrete; its u saturates above {:.2}{unit}",
             design.full_order.overshoot_percent,
             design.reduced.overshoot_percent,
             design.discrete.overshoot_percent,

@@ -580,7 +580,15 @@ pub fn anti_windup(
         &plain,
         after_step,
     )?;
-    let verdict = antiwindup::verdict(&evaluation, &design_loop)?;
+    let verdict = antiwindup::verdict_behind_prefilter(
+        &evaluation,
+        &design_loop,
+        config
+            .codegen
+            .prefilter
+            .time_constant
+            .filter(|_| !config.codegen.prefilter.is_off()),
+    )?;
     Ok(AntiWindup {
         full,
         reduced,
@@ -759,10 +767,13 @@ pub fn generate_code(
         test_plant,
     )?;
     if !sil.bit_identical {
+        let unit = output_unit(config, test_plant);
         return Err(Error::Verification(format!(
             "the interpreted block and the Rust reference diverge in closed loop: \
-             max |Δy| = {:e} mm, max |Δu| = {:e}",
-            sil.max_output_deviation, sil.max_control_deviation
+             max |Δy| = {:e}{}, max |Δu| = {:e}",
+            sil.max_output_deviation,
+            unit_suffix(&unit),
+            sil.max_control_deviation
         )));
     }
     Ok(Code {
@@ -922,6 +933,27 @@ pub struct Run {
     /// The shipped discrete controller checked on G and the W_M set.
     pub design: DesignCheckReport,
     pub code: Code,
+}
+
+/// The unit of the output y in the closed-loop tests on `test_plant`:
+/// mm on the embedded valve, the config's `y_unit` on the identified
+/// model (empty where the config states none).
+pub fn output_unit(config: &Config, test_plant: &TestPlant) -> String {
+    if test_plant.is_embedded_valve() {
+        "mm".to_string()
+    } else {
+        config.y_unit.clone().unwrap_or_default()
+    }
+}
+
+/// ` mm` after a value in `unit`; nothing for no unit or the
+/// dimensionless "1".
+pub fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() || unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
 }
 
 /// The whole chain on `data`.

@@ -60,9 +60,8 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
 /// - the crate root: `config` takes `VerificationOptions` from `pipeline`
 ///   and calls `limits::check`, which reads the `Config` (being moved on
 ///   another branch).
-const KNOWN_CIRCLES: &[(&str, &[&str])] = &[
-    ("", &["config", "error", "limits", "pipeline", "robustness"]),
-];
+const KNOWN_CIRCLES: &[(&str, &[&str])] =
+    &[("", &["config", "error", "limits", "pipeline", "robustness"])];
 
 /// One source file, its code blanked as the module docs say.
 struct SourceFile {

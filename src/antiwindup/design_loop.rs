@@ -269,6 +269,18 @@ pub enum Verdict {
         largest_anti_windup_overshoot_percent: f64,
         largest_plain_saturated_fraction: f64,
     },
+    /// The tests ran behind the block's reference prefilter, which the
+    /// paper's windup experiment (an unfiltered step) does not have.
+    ReferenceFiltered {
+        /// τ of the prefilter (s).
+        time_constant: f64,
+        smallest_step_mm: f64,
+        smallest_plain_overshoot_percent: f64,
+        largest_step_mm: f64,
+        largest_plain_overshoot_percent: f64,
+        largest_anti_windup_overshoot_percent: f64,
+        largest_plain_saturated_fraction: f64,
+    },
     /// Neither the paper's claims nor an unsaturated overshoot at the
     /// smallest step.
     Unexplained {
@@ -288,7 +300,10 @@ impl Verdict {
     /// Whether the paper's claims were judged at all (only on the embedded
     /// valve).
     pub fn judges_the_paper(&self) -> bool {
-        !matches!(self, Verdict::NotThePapersPlant { .. })
+        !matches!(
+            self,
+            Verdict::NotThePapersPlant { .. } | Verdict::ReferenceFiltered { .. }
+        )
     }
 
     /// One paragraph with the numbers filled in.
@@ -348,6 +363,18 @@ impl Verdict {
                 "No paper claims are judged: the paper's anti-windup claims concern its spool valve, and these tests ran on the identified model of this plant (with the actuator limits). On the model the plain controller overshoots {smallest_plain_overshoot_percent:.1} % at the smallest step ({smallest_step:.4}) and {largest_plain_overshoot_percent:.1} % at the largest ({largest_step:.4}, u saturated in {:.1} % of the samples); with anti-windup {largest_anti_windup_overshoot_percent:.1} %.",
                 100.0 * largest_plain_saturated_fraction
             ),
+            Verdict::ReferenceFiltered {
+                time_constant,
+                smallest_step_mm,
+                smallest_plain_overshoot_percent,
+                largest_step_mm,
+                largest_plain_overshoot_percent,
+                largest_anti_windup_overshoot_percent,
+                largest_plain_saturated_fraction,
+            } => format!(
+                "No paper claims are judged: the block filters the reference (first-order prefilter, τ = {time_constant} s), and the paper's windup experiment steps an unfiltered reference. Behind the prefilter the plain controller overshoots {smallest_plain_overshoot_percent:.1} % at {smallest_step_mm} mm and {largest_plain_overshoot_percent:.1} % at {largest_step_mm} mm (u saturated in {:.1} % of the samples); with anti-windup {largest_anti_windup_overshoot_percent:.1} %. Set `codegen.prefilter.kind = \"none\"` to judge the paper's claims.",
+                100.0 * largest_plain_saturated_fraction
+            ),
             Verdict::Unexplained {
                 plain_overshoot_grows,
                 largest_step_mm,
@@ -377,6 +404,16 @@ pub fn verdict(
     evaluation: &EvaluationReport,
     design: &DesignLoopReport,
 ) -> Result<Verdict, AntiWindupError> {
+    verdict_behind_prefilter(evaluation, design, None)
+}
+
+/// [`verdict`] for tests that ran behind a reference prefilter of time
+/// constant `prefilter` (s): the paper's claims are then not judged.
+pub fn verdict_behind_prefilter(
+    evaluation: &EvaluationReport,
+    design: &DesignLoopReport,
+    prefilter: Option<f64>,
+) -> Result<Verdict, AntiWindupError> {
     let mut steps: Vec<_> = evaluation.steps.iter().collect();
     steps.sort_by(|a, b| a.amplitude_mm.abs().total_cmp(&b.amplitude_mm.abs()));
     let (Some(smallest), Some(largest)) = (steps.first(), steps.last()) else {
@@ -387,6 +424,17 @@ pub fn verdict(
         });
     };
     let plain = |s: &super::StepComparison| s.plain.figures.overshoot_percent;
+    if let (Some(time_constant), true) = (prefilter, evaluation.plant.is_embedded_valve()) {
+        return Ok(Verdict::ReferenceFiltered {
+            time_constant,
+            smallest_step_mm: smallest.amplitude_mm,
+            smallest_plain_overshoot_percent: plain(smallest),
+            largest_step_mm: largest.amplitude_mm,
+            largest_plain_overshoot_percent: plain(largest),
+            largest_anti_windup_overshoot_percent: largest.anti_windup.figures.overshoot_percent,
+            largest_plain_saturated_fraction: largest.plain.saturated_fraction,
+        });
+    }
     if !evaluation.plant.is_embedded_valve() {
         return Ok(Verdict::NotThePapersPlant {
             smallest_step: smallest.amplitude_mm,

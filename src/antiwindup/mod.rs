@@ -100,6 +100,7 @@ pub use decomposition::{
 };
 pub use design_loop::{
     DesignLoopReport, LinearStep, SIGNIFICANT_OVERSHOOT_PERCENT, Verdict, design_loop, verdict,
+    verdict_behind_prefilter,
 };
 pub use discrete::{
     ControllerRunner, DiscreteController, DiscreteControllerError, RunnerArithmetic, StateStructure,

@@ -350,3 +350,35 @@ fn verdict_separates_plant_nonlinearity_and_unexplained_cases() {
     let empty = evaluation(&[]);
     assert!(verdict(&empty, &design(30.0)).is_err());
 }
+
+#[test]
+fn behind_a_reference_prefilter_no_paper_claim_is_judged() {
+    // The pattern the paper's claims need, and the prefilter's (nothing
+    // saturates): neither is judged behind a prefilter.
+    for steps in [
+        [(0.5, 0.0, 0.0, 0.0), (2.5, 20.0, 0.2, 4.0)],
+        [(0.5, 2.7, 0.0, 2.7), (2.5, 2.0, 0.0, 2.0)],
+    ] {
+        let report = evaluation(&steps);
+        let v = verdict_behind_prefilter(&report, &design(2.0), Some(0.02)).expect("steps");
+        assert!(!v.judges_the_paper() && !v.paper_claims_hold(), "{v:?}");
+        let Verdict::ReferenceFiltered {
+            time_constant,
+            largest_step_mm,
+            largest_plain_overshoot_percent,
+            ..
+        } = v
+        else {
+            panic!("{v:?}");
+        };
+        assert_eq!(time_constant, 0.02);
+        assert_eq!(largest_step_mm, 2.5);
+        assert_eq!(largest_plain_overshoot_percent, steps[1].1);
+        assert!(v.statement().contains("τ = 0.02 s"), "{}", v.statement());
+        // Without it the same tests are judged as before.
+        assert_eq!(
+            verdict_behind_prefilter(&report, &design(2.0), None).unwrap(),
+            verdict(&report, &design(2.0)).unwrap()
+        );
+    }
+}
