@@ -1,13 +1,13 @@
 //! The architecture invariants of `ARCHITECTURE.md` that the source text
 //! can show, checked without tools.
 //!
-//! Every file under `src/` (but `main.rs`, the binary, whose `crate` is
-//! another crate) is read; comments, string and character literals and
-//! `#[cfg(test)]` items are blanked out, and files declared by a
-//! `#[cfg(test)] mod x;` are left out (test code may reach anywhere). What
-//! remains is searched for `use` declarations and for `crate::…`,
-//! `super::…` and `self::…` paths, and each path is resolved to the file
-//! that defines what it names, following `use` re-exports (so
+//! Every file under `src/` (but `main.rs` and `cli/`, the binary and its
+//! modules, whose `crate` is another crate) is read; comments, string and
+//! character literals and `#[cfg(test)]` items are blanked out, and files
+//! declared by a `#[cfg(test)] mod x;` are left out (test code may reach
+//! anywhere). What remains is searched for `use` declarations and for
+//! `crate::…`, `super::…` and `self::…` paths, and each path is resolved to
+//! the file that defines what it names, following `use` re-exports (so
 //! `super::AntiWindupController`, re-exported by `antiwindup/mod.rs`, is a
 //! dependency on `antiwindup/modified.rs`).
 //!
@@ -429,7 +429,7 @@ impl Crate {
         let mut test_only: BTreeSet<Module> = BTreeSet::new();
         for path in paths {
             let relative = path.strip_prefix(&src).expect("below src");
-            if relative == Path::new("main.rs") {
+            if relative == Path::new("main.rs") || relative.starts_with("cli") {
                 continue;
             }
             let module = module_of(relative);
