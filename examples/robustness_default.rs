@@ -10,9 +10,10 @@
 use std::time::Instant;
 
 use muplc::config::Config;
+use muplc::pipeline::robustness_input;
 use muplc::pipeline::{self, Silent};
 use muplc::plant::{SpoolValve, step_reference};
-use muplc::robustness::{Campaign, input_from_run, summarize};
+use muplc::robustness::{Campaign, summarize};
 
 fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
@@ -44,7 +45,7 @@ fn main() -> anyhow::Result<()> {
         );
     }
 
-    let input = input_from_run(&config, &run)?;
+    let input = robustness_input(&config, &run)?;
     let o = input.options.clone();
     let controllers = input.controllers.len();
     let runs = valves * o.step_amplitudes_mm.len() * controllers;

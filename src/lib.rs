@@ -44,7 +44,6 @@ pub mod dataset;
 pub mod design_check;
 pub mod error;
 pub mod ident;
-pub mod limits;
 pub mod linalg;
 pub mod lti;
 pub mod output;

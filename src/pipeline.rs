@@ -26,6 +26,7 @@ use crate::error::Error;
 use crate::ident::{self, IdentifiedModel, UncertainModel};
 use crate::lti::StateSpace;
 use crate::plant::{self, ClosedLoopLog, SpoolValve};
+use crate::robustness;
 use crate::synth::{
     self, AssumptionReport, DkIteration, DkResult, GeneralizedPlant, ReducedController,
 };
@@ -284,7 +285,7 @@ fn check_uncertainty_record(
             data.ts, estimation.ts
         )));
     }
-    let (need, _) = crate::limits::record_samples_needed(config);
+    let (need, _) = crate::config::limits::record_samples_needed(config);
     if data.len() < need {
         return Err(data_error(format!(
             "{} samples; a record for the uncertainty bound needs as many as the estimation \
@@ -307,7 +308,7 @@ fn check_uncertainty_record(
 
 /// The measured records can serve the identification as configured, checked
 /// when they are read: long enough for the ARX grid, the Box–Jenkins orders
-/// and the residual tests ([`crate::limits::record_samples_needed`]), and
+/// and the residual tests ([`crate::config::limits::record_samples_needed`]), and
 /// neither u nor y constant (no model can be identified from them). Errors
 /// name the file and the key to change.
 fn check_records(
@@ -317,7 +318,7 @@ fn check_records(
     file: &str,
     validation_file: Option<&str>,
 ) -> Result<(), Error> {
-    let (need_estimation, need_validation) = crate::limits::record_samples_needed(config);
+    let (need_estimation, need_validation) = crate::config::limits::record_samples_needed(config);
     let split = validation_file.is_none();
     let data_error = |file: &str, message: String| {
         Error::Config(crate::config::ConfigError::Data {
@@ -1161,4 +1162,57 @@ pub fn verify_source(
         &file.test_plant,
     )?;
     Ok((report, sil))
+}
+
+/// The campaign input for a finished run: the plain and the anti-windup
+/// controller with their generated ST (the shipped one's is the run's own
+/// file; the other is generated here with the same options), the run's
+/// actuator map and the config's nominal plant. When the run ships the
+/// plain controller (the anti-windup rule fell back), it runs once.
+pub fn robustness_input(
+    config: &Config,
+    run: &Run,
+) -> Result<robustness::CampaignInput, robustness::RobustnessError> {
+    let shipped = &run.antiwindup.discrete;
+    let plain = &run.antiwindup.plain;
+    let mut controllers = vec![robustness::CampaignController {
+        name: if plain == shipped {
+            "plain".to_string()
+        } else {
+            "anti-windup".to_string()
+        },
+        shipped: true,
+        controller: shipped.clone(),
+        codegen: config.codegen.clone(),
+        st_source: run.code.generated.st_source.clone(),
+        st_file_name: run.code.generated.st_file_name.clone(),
+    }];
+    if plain != shipped {
+        let meta = GenerationMeta {
+            generator_version: env!("CARGO_PKG_VERSION").to_string(),
+            config_hash: config.hash(),
+            source_description: format!("{}: plain controller (robustness campaign)", config.name),
+            design_warning: String::new(),
+        };
+        let code = codegen::generate(plain, &run.code.plant_interface, &config.codegen, &meta)?;
+        controllers.insert(
+            0,
+            robustness::CampaignController {
+                name: "plain".to_string(),
+                shipped: false,
+                controller: plain.clone(),
+                codegen: config.codegen.clone(),
+                st_source: code.st_source,
+                st_file_name: format!("plain_{}", code.st_file_name),
+            },
+        );
+    }
+    Ok(robustness::CampaignInput {
+        config_hash: config.hash(),
+        plant: config.plant.clone(),
+        simulation: config.simulation.clone(),
+        interface: run.code.plant_interface,
+        options: config.robustness.clone(),
+        controllers,
+    })
 }

@@ -58,10 +58,8 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
 /// Circles that exist today (module, its members sorted), each still to
 /// be broken (issue 18):
 /// - the crate root: `config` takes `VerificationOptions` from `pipeline`
-///   and calls `limits::check`, which reads the `Config` (being moved on
-///   another branch).
-const KNOWN_CIRCLES: &[(&str, &[&str])] =
-    &[("", &["config", "error", "limits", "pipeline", "robustness"])];
+///   (to move to the verification stage that owns it).
+const KNOWN_CIRCLES: &[(&str, &[&str])] = &[("", &["config", "error", "pipeline"])];
 
 /// One source file, its code blanked as the module docs say.
 struct SourceFile {

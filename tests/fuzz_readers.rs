@@ -282,7 +282,7 @@ fn the_config_reader_survives_mutated_configs_and_bounds_the_work() {
             // An accepted config is within the work limits by construction:
             // check it again, as a run would.
             if let Ok(config) = &outcome {
-                assert_eq!(muplc::limits::check(config), Ok(()), "{text}");
+                assert_eq!(muplc::config::limits::check(config), Ok(()), "{text}");
             }
             let _ = done.send(outcome.is_ok());
         });

@@ -111,7 +111,7 @@ pub(super) fn robustness(global: Global, args: &RobustnessArgs) -> Result<(), Fa
         let outcome = data.and_then(|data| Ok(pipeline::run(&config, data, &mut bar)?));
         bar.finish();
         let run = outcome?;
-        let campaign = Campaign::new(rb::input_from_run(&config, &run)?)?;
+        let campaign = Campaign::new(muplc::pipeline::robustness_input(&config, &run)?)?;
         if let Some(k) = args.valve {
             print_valve(&campaign, k);
             return Ok(());

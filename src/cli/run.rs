@@ -43,7 +43,7 @@ pub(super) fn run(global: Global, config_path: Option<&Path>) -> Result<(), Fail
     let campaign = match &outcome {
         Ok(run) if config.robustness.in_run => {
             bar.stage("robustness campaign");
-            let mut input = muplc::robustness::input_from_run(&config, run)?;
+            let mut input = muplc::pipeline::robustness_input(&config, run)?;
             input.controllers.retain(|c| c.shipped);
             let campaign = muplc::robustness::Campaign::new(input)?;
             let threads = std::thread::available_parallelism().map_or(1, usize::from);

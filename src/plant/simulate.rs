@@ -70,7 +70,7 @@ impl Default for SimulationOptions {
 }
 
 /// Most RK4 substeps per sample that [`SimulationOptions::substep`] may
-/// ask for (the default asks for 200); `crate::limits` bounds the steps of
+/// ask for (the default asks for 200); `crate::config::limits` bounds the steps of
 /// a whole run, with the stability limit of the plant parameters.
 pub const MAX_SUBSTEPS_PER_SAMPLE: f64 = 1e5;
 

@@ -60,8 +60,7 @@ pub use options::{
 };
 pub use summary::{RobustnessSummary, effective_limits, summarize};
 
-use crate::codegen::{CodegenError, GenerationMeta};
-use crate::config::Config;
+use crate::codegen::CodegenError;
 use crate::plant::{PlantError, SimulationOptions, SpoolValveParams};
 
 /// What went wrong in a campaign.
@@ -148,58 +147,4 @@ impl RobustnessOptions {
         }
         Ok(())
     }
-}
-
-/// The campaign input for a finished run: the plain and the anti-windup
-/// controller with their generated ST (the shipped one's is the run's own
-/// file; the other is generated here with the same options), the run's
-/// actuator map and the config's nominal plant. When the run ships the
-/// plain controller (the anti-windup rule fell back), it runs once.
-pub fn input_from_run(
-    config: &Config,
-    run: &crate::pipeline::Run,
-) -> Result<CampaignInput, RobustnessError> {
-    let shipped = &run.antiwindup.discrete;
-    let plain = &run.antiwindup.plain;
-    let mut controllers = vec![CampaignController {
-        name: if plain == shipped {
-            "plain".to_string()
-        } else {
-            "anti-windup".to_string()
-        },
-        shipped: true,
-        controller: shipped.clone(),
-        codegen: config.codegen.clone(),
-        st_source: run.code.generated.st_source.clone(),
-        st_file_name: run.code.generated.st_file_name.clone(),
-    }];
-    if plain != shipped {
-        let meta = GenerationMeta {
-            generator_version: env!("CARGO_PKG_VERSION").to_string(),
-            config_hash: config.hash(),
-            source_description: format!("{}: plain controller (robustness campaign)", config.name),
-            design_warning: String::new(),
-        };
-        let code =
-            crate::codegen::generate(plain, &run.code.plant_interface, &config.codegen, &meta)?;
-        controllers.insert(
-            0,
-            CampaignController {
-                name: "plain".to_string(),
-                shipped: false,
-                controller: plain.clone(),
-                codegen: config.codegen.clone(),
-                st_source: code.st_source,
-                st_file_name: format!("plain_{}", code.st_file_name),
-            },
-        );
-    }
-    Ok(CampaignInput {
-        config_hash: config.hash(),
-        plant: config.plant.clone(),
-        simulation: config.simulation.clone(),
-        interface: run.code.plant_interface,
-        options: config.robustness.clone(),
-        controllers,
-    })
 }

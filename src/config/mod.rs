@@ -26,6 +26,8 @@ use crate::plant::{ExperimentConfig, SimulationOptions, SpoolValveParams};
 use crate::robustness::RobustnessOptions;
 use crate::synth::{ReductionOptions, SynthesisOptions, WeightsConfig};
 
+pub mod limits;
+
 /// Where a run writes its files.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -621,7 +623,7 @@ impl Config {
                 .validate(&self.plant, &self.simulation)
                 .map_err(|e| invalid("robustness", e.to_string()))?;
         }
-        crate::limits::check(self).map_err(|e| ConfigError::Key {
+        crate::config::limits::check(self).map_err(|e| ConfigError::Key {
             file: file.to_string(),
             message: e.detail(),
             key: e.key,

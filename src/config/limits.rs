@@ -16,7 +16,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::config::Config;
+use super::Config;
 use crate::plant::{SpoolValve, SpoolValveParams};
 
 pub use crate::dataset::MAX_SAMPLES;
