@@ -10,7 +10,6 @@
 //!   included).
 
 use divan::Bencher;
-use muplc::codegen::verify::InterpretedLoopController;
 use muplc::codegen::{
     CodegenOptions, GenerationMeta, LoopStyle, PlantInterface, fixtures, generate,
 };
@@ -18,6 +17,7 @@ use muplc::plant::{
     SimulationOptions, SpoolValve, SpoolValveParams, band_limited_random_reference, run_closed_loop,
 };
 use muplc::st::{Limits, Program, Value};
+use muplc::verify::InterpretedLoopController;
 
 fn main() {
     divan::main();

@@ -9,6 +9,7 @@ use crate::design_check::DesignCheckError;
 use crate::ident::IdentError;
 use crate::plant::PlantError;
 use crate::synth::SynthError;
+use crate::verify::VerifyError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -28,6 +29,10 @@ pub enum Error {
     DiscreteController(#[from] DiscreteControllerError),
     #[error("{}", prefixed("code generation", .0))]
     Codegen(#[from] CodegenError),
+    // Prefixed as before the verification left codegen, so that messages
+    // (and the tests and scripts that read them) stay the same.
+    #[error("{}", prefixed("code generation", .0))]
+    Verify(#[from] VerifyError),
     #[error("{}", prefixed("design check", .0))]
     DesignCheck(#[from] DesignCheckError),
     #[error("verification: {0}")]

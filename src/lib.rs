@@ -30,6 +30,9 @@
 //!   `[design_check]` limits.
 //! - [`codegen`]: the controller IR and askama templates for ST and PLCopen XML.
 //! - [`st`]: lexer, parser and evaluator for a subset of IEC 61131-3 ST.
+//! - [`verify`]: the generated ST against its Rust reference in the
+//!   interpreter, call by call, and in closed loop with the plant (software
+//!   in the loop).
 //! - [`report`]: report.json, SVG plots and index.html.
 //! - [`output`]: the output transaction (ownership, locks, all-or-nothing
 //!   replacement of output directories). Knows nothing of control.
@@ -54,5 +57,6 @@ pub mod report;
 pub mod robustness;
 pub mod st;
 pub mod synth;
+pub mod verify;
 
 pub use error::Error;

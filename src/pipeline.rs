@@ -16,9 +16,7 @@ use crate::antiwindup::{
     self, AntiWindupController, DesignLoopReport, DiscreteController, EvaluationReport,
     RealizationFigures, Selection, TestPlant, Verdict,
 };
-use crate::codegen::{
-    self, GeneratedCode, GenerationMeta, PlantInterface, VerifyReport, VerifyScenario,
-};
+use crate::codegen::{self, GeneratedCode, GenerationMeta, PlantInterface};
 use crate::config::Config;
 use crate::dataset::Dataset;
 use crate::design_check::{DesignCheckInput, DesignCheckReport, check_design};
@@ -29,6 +27,7 @@ use crate::plant::{self, ClosedLoopLog, SpoolValve};
 use crate::synth::{
     self, AssumptionReport, DkIteration, DkResult, GeneralizedPlant, ReducedController,
 };
+use crate::verify::{self, VerifyReport, VerifyScenario};
 
 /// Where the identification data came from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -640,11 +639,11 @@ impl VerificationOptions {
     /// Checks the values; the software-in-the-loop keys (the embedded
     /// valve's) only with the valve's sample time `valve_ts`.
     pub fn validate(&self, valve_ts: Option<f64>) -> Result<(), String> {
-        if self.samples < codegen::verify::MIN_SAMPLES {
+        if self.samples < verify::MIN_SAMPLES {
             return Err(format!(
                 "samples = {} is below the minimum {}",
                 self.samples,
-                codegen::verify::MIN_SAMPLES
+                verify::MIN_SAMPLES
             ));
         }
         if self.samples > MAX_VERIFICATION_SAMPLES {
@@ -749,7 +748,7 @@ pub fn generate_code(
         samples: config.verification.samples,
         seed: config.verification.seed,
     };
-    let verification = codegen::verify::verify_named(
+    let verification = verify::verify_named(
         &generated.st_source,
         &generated.st_file_name,
         controller,
@@ -787,7 +786,7 @@ pub fn generate_code(
 
 /// Runs the interpreted FB and its Rust reference around `test_plant`: the
 /// raw embedded valve (`plant::SpoolValve`, no compensation in the plant
-/// model) by [`codegen::verify::run_on_valve`], each block driving it with
+/// model) by [`verify::run_on_valve`], each block driving it with
 /// its `u_valve`, so the run covers the deployed code's own dead-band
 /// compensation, on the `[verification]` step; or the identified model on
 /// the largest step of its test plan, behind the inverse of the block's
@@ -823,8 +822,7 @@ pub fn software_in_the_loop(
         ))
     })?;
     let mut interpreted =
-        codegen::verify::InterpretedLoopController::new(&program, st_source, options)?
-            .named(source_name);
+        verify::InterpretedLoopController::new(&program, st_source, options)?.named(source_name);
     let ir = codegen::ir::ControllerIr::build(controller, plant, options)?;
     let interface = *plant;
     let run = |block: &mut dyn plant::Controller| -> Result<ClosedLoopLog, Error> {
@@ -843,7 +841,7 @@ pub fn software_in_the_loop(
                 &mut model
             }
         };
-        Ok(codegen::verify::run_on_valve(
+        Ok(verify::run_on_valve(
             actuated, block, &reference, controller, &interface,
         )?)
     };
@@ -854,12 +852,8 @@ pub fn software_in_the_loop(
         )));
     }
     let reference_log = match options.element_type {
-        codegen::ElementType::Real => run(
-            &mut codegen::verify::ReferenceLoopController::<f32>::new(&ir)?,
-        )?,
-        codegen::ElementType::Lreal => run(
-            &mut codegen::verify::ReferenceLoopController::<f64>::new(&ir)?,
-        )?,
+        codegen::ElementType::Real => run(&mut verify::ReferenceLoopController::<f32>::new(&ir)?)?,
+        codegen::ElementType::Lreal => run(&mut verify::ReferenceLoopController::<f64>::new(&ir)?)?,
     };
     let deviation = |a: &[f64], b: &[f64]| {
         a.iter()
@@ -1144,7 +1138,7 @@ pub fn verify_source(
         samples: config.verification.samples,
         seed: config.verification.seed,
     };
-    let report = codegen::verify::verify_named(
+    let report = verify::verify_named(
         st_source,
         source_name,
         &file.controller,

@@ -34,10 +34,6 @@ type UsePaths = Vec<(Vec<String>, Option<String>)>;
 
 /// `(from, to, why)`: no file in or below the module `from` may depend on
 /// one in or below `to`.
-///
-/// Not asserted yet because it is not true yet: `codegen` → `plant` (the
-/// software-in-the-loop run in `codegen/verify.rs`, to move to its own
-/// `verify` stage, issue 18).
 const FORBIDDEN: &[(&str, &str, &str)] = &[
     ("linalg", "lti", "linalg knows no control systems"),
     ("linalg", "ident", "linalg knows no control systems"),
@@ -53,6 +49,21 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
     ("st", "synth", "st knows no synthesis"),
     ("st", "ident", "st knows no identification"),
     ("st", "plant", "st knows no hydraulics"),
+    (
+        "codegen",
+        "plant",
+        "codegen takes a controller and knows no hydraulics; closed loops are verify's",
+    ),
+    (
+        "codegen",
+        "st",
+        "codegen writes ST and does not run it; the interpreter runs are verify's",
+    ),
+    (
+        "codegen",
+        "verify",
+        "verification sits above what it verifies",
+    ),
 ];
 
 /// Circles that exist today (module, its members sorted), each still to

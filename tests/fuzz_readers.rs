@@ -377,11 +377,11 @@ fn the_controller_file_reader_survives_mutated_files() {
                     &file.config.codegen,
                     &meta,
                 ) {
-                    let scenario = muplc::codegen::VerifyScenario {
+                    let scenario = muplc::verify::VerifyScenario {
                         samples: 2000,
                         seed: 1,
                     };
-                    let _ = muplc::codegen::verify(
+                    let _ = muplc::verify::verify(
                         &code.st_source,
                         &file.controller,
                         &file.plant_interface,

@@ -8,7 +8,6 @@ use std::path::Path;
 use assert_cmd::Command;
 use muplc::actuator::DeadbandCompensation;
 use muplc::antiwindup::DiscreteController;
-use muplc::codegen::verify::ReferenceLoopController;
 use muplc::codegen::{
     CodegenOptions, GenerationMeta, PlantInterface, fixtures, generate, ir::ControllerIr,
 };
@@ -21,6 +20,7 @@ use muplc::robustness::{
     Campaign, CampaignController, CampaignInput, CampaignResults, ParameterSpreads,
     RandomReferenceTest, RobustnessOptions, Shard, Spread, SupplyDisturbanceTest, merge, summarize,
 };
+use muplc::verify::ReferenceLoopController;
 
 fn meta() -> GenerationMeta {
     GenerationMeta {

@@ -13,9 +13,7 @@
 //! 3. `templates`: askama views of the IR; all ST and XML text lives in
 //!    `templates/` (`literals` writes the IEC real literals).
 //! 4. `plcopen`: the same POU in PLCopen TC6 XML.
-//! 5. [`verify`](mod@verify): the generated block run in the ST interpreter call by call
-//!    against the reference (bit-identical for REAL), and in closed loop.
-//! 6. [`plc_out`]: the committed files of `plc-out/`, regenerated and
+//! 5. [`plc_out`]: the committed files of `plc-out/`, regenerated and
 //!    compared by a test.
 //!
 //! ## Behaviour of the generated block
@@ -77,7 +75,6 @@ mod plcopen;
 pub mod prefilter;
 pub mod reference;
 mod templates;
-pub mod verify;
 
 pub use identifiers::IdentifierProblem;
 pub use literals::{LiteralError, format_real_literal, typed_real_literal};
@@ -87,7 +84,6 @@ pub use options::{
 };
 pub use plant_interface::PlantInterface;
 pub use prefilter::{DiscretePrefilter, IdealPrefilter, PrefilterKind, PrefilterOptions};
-pub use verify::{Mismatch, VerifyReport, VerifyScenario, verify};
 
 use serde::Serialize;
 
@@ -109,7 +105,7 @@ pub struct CostPerCall {
     pub coefficients: usize,
 }
 
-/// What went wrong in code generation or verification.
+/// What went wrong in code generation.
 #[derive(Debug, thiserror::Error)]
 pub enum CodegenError {
     #[error(transparent)]
@@ -158,17 +154,6 @@ pub enum CodegenError {
         path: std::path::PathBuf,
         message: String,
     },
-    #[error("a verification needs at least {minimum} samples, the scenario has {samples}")]
-    ScenarioTooShort { samples: usize, minimum: usize },
-    #[error("ST interpreter: {message}")]
-    Interpreter { message: String },
-    #[error(
-        "the ST block is not equivalent to the reference: first mismatch at {} \
-         ({} samples, largest relative deviation {:e})",
-        .0.first_mismatch.as_ref().map_or_else(|| "no sample".to_string(), ToString::to_string),
-        .0.samples, .0.max_relative_deviation
-    )]
-    NotEquivalent(Box<verify::VerifyReport>),
     #[error("the code is {code} but the reference computes in {reference}")]
     ElementTypeMismatch {
         code: ElementType,
@@ -289,4 +274,4 @@ pub fn generate_with_units(
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -20,7 +20,7 @@ use crate::antiwindup::{
     CandidateM, DesignLoopReport, LinearStep, RealizationFigures, Selection, StepFigures, StepRun,
     Trace, Verdict,
 };
-use crate::codegen::{CostPerCall, VerifyReport};
+use crate::codegen::CostPerCall;
 use crate::config::Config;
 use crate::ident::{ArxCandidate, PemReport, ValidationReport};
 use crate::lti::TransferFunction;
@@ -28,6 +28,7 @@ use crate::output::FileSet;
 use crate::pipeline::{DataSource, Run, SilReport};
 use crate::synth::weights::weight_state_space;
 use crate::synth::{DcFloorOutcome, DkIteration, DkStage, LowFrequencyLimit, ReductionStep};
+use crate::verify::VerifyReport;
 
 use html::{FigureRef, IndexPage, Note, Section, Table};
 use plot::{Figure, PlotError};

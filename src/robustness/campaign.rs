@@ -16,14 +16,14 @@ use super::options::{PRE_DISTURBANCE_WINDOW, RandomReferenceTest, SupplyDisturba
 use super::sample::{self, ValveDraw};
 use crate::antiwindup::{DiscreteController, StepFigures, Trace};
 use crate::codegen::CodegenOptions;
+use crate::codegen::ElementType;
 use crate::codegen::PlantInterface;
 use crate::codegen::ir::ControllerIr;
-use crate::codegen::verify::{InterpretedLoopController, ReferenceLoopController};
-use crate::codegen::{CodegenError, ElementType};
 use crate::plant::{
     ClosedLoopLog, Controller, Plant, PlantError, SimulationOptions, SpoolValve, SpoolValveParams,
     band_limited_random_reference, step_metrics_in_band, step_reference,
 };
+use crate::verify::{InterpretedLoopController, ReferenceLoopController, VerifyError};
 
 /// One controller of the campaign with its generated ST.
 #[derive(Debug, Clone, PartialEq)]
@@ -274,7 +274,7 @@ pub fn closed_loop(
     reference: &[f64],
     k: &DiscreteController,
 ) -> Result<ClosedLoopLog, PlantError> {
-    crate::codegen::verify::run_on_valve(valve, controller, reference, k, interface)
+    crate::verify::run_on_valve(valve, controller, reference, k, interface)
 }
 
 /// A controller compiled for the campaign.
@@ -301,7 +301,7 @@ impl Campaign {
         let mut compiled = Vec::with_capacity(input.controllers.len());
         for c in &input.controllers {
             let program = crate::st::Program::compile(&c.st_source).map_err(|diagnostics| {
-                CodegenError::Interpreter {
+                VerifyError::Interpreter {
                     message: crate::st::diagnostics::render_list(
                         &diagnostics,
                         &c.st_source,

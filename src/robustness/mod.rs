@@ -63,6 +63,7 @@ pub use summary::{RobustnessSummary, effective_limits, summarize};
 use crate::codegen::{CodegenError, GenerationMeta};
 use crate::config::Config;
 use crate::plant::{PlantError, SimulationOptions, SpoolValveParams};
+use crate::verify::VerifyError;
 
 /// What went wrong in a campaign.
 #[derive(Debug, thiserror::Error)]
@@ -75,6 +76,8 @@ pub enum RobustnessError {
     Merge(String),
     #[error("robustness: {0}")]
     Codegen(#[from] CodegenError),
+    #[error("robustness: {0}")]
+    Verify(#[from] VerifyError),
     #[error("robustness: {0}")]
     Plant(#[from] PlantError),
 }

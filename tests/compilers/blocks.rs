@@ -1,5 +1,5 @@
 //! Two blocks for the verification's comparison
-//! (`muplc::codegen::verify::run_calls_against_reference`): one that records
+//! (`muplc::verify::run_calls_against_reference`): one that records
 //! the inputs the scenario feeds a block, and one that replays what a
 //! compiled program printed for them.
 //!
@@ -9,9 +9,8 @@
 //! for the C harness, a second run compares the harness's outputs with the
 //! reference call by call.
 
-use muplc::codegen::CodegenError;
 use muplc::codegen::reference::{BlockInputs, Element, ReferenceController};
-use muplc::codegen::verify::{BlockUnderTest, Observed};
+use muplc::verify::{BlockUnderTest, Observed, VerifyError};
 
 use crate::harness::Call;
 
@@ -48,7 +47,7 @@ impl<T: Element> Recorder<T> {
 }
 
 impl<T: Element> BlockUnderTest for Recorder<T> {
-    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), CodegenError> {
+    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), VerifyError> {
         let typed = inputs.to_element::<T>();
         match method {
             Some(m) => {
@@ -67,7 +66,7 @@ impl<T: Element> BlockUnderTest for Recorder<T> {
         Ok(())
     }
 
-    fn read(&self, what: Observed) -> Result<f64, CodegenError> {
+    fn read(&self, what: Observed) -> Result<f64, VerifyError> {
         let last = self.values.last().map(Vec::as_slice).unwrap_or(&[]);
         let order = self.block.states().len();
         Ok(last.get(column(what, order)).copied().unwrap_or(f64::NAN))
@@ -112,7 +111,7 @@ fn same_inputs(a: &Call, b: &Call) -> bool {
 }
 
 impl BlockUnderTest for Replay<'_> {
-    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), CodegenError> {
+    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), VerifyError> {
         let k = self.next;
         let recorded = self.calls.get(k);
         if recorded.is_none_or(|r| !same_inputs(r, &(method, *inputs))) {
@@ -122,7 +121,7 @@ impl BlockUnderTest for Replay<'_> {
         Ok(())
     }
 
-    fn read(&self, what: Observed) -> Result<f64, CodegenError> {
+    fn read(&self, what: Observed) -> Result<f64, VerifyError> {
         let line = self
             .next
             .checked_sub(1)

@@ -10,7 +10,7 @@
 //! floats with `memcpy`, and each output is printed as its bit pattern in
 //! hex: both directions are exact without a decimal or `%a` conversion to
 //! trust. Per call the program prints one line: u, u_limited, u_valve, then x[1..n]
-//! in the code's order (the order of `muplc::codegen::verify::Observed`),
+//! in the code's order (the order of `muplc::verify::Observed`),
 //! then r_f for a block with a reference prefilter.
 
 use std::fmt::Write;

@@ -6,7 +6,7 @@
 //! and run over a fixed input sequence (`scenario.rs`) by a C
 //! harness this test writes (`harness.rs`). The outputs and
 //! states of every call are compared with the Rust reference by the same
-//! comparison as `muplc verify` (`codegen::verify::run_calls_against_reference`),
+//! comparison as `muplc verify` (`verify::run_calls_against_reference`),
 //! and must have the same bits — for REAL and for LREAL — on
 //!
 //! - x86-64: `gcc -O2 -ffp-contract=off -mfpmath=sse`;
@@ -38,8 +38,8 @@ use std::time::Instant;
 
 use muplc::codegen::ir::ControllerIr;
 use muplc::codegen::reference::{Element, ReferenceController};
-use muplc::codegen::verify::{VerifyReport, run_calls_against_reference};
 use muplc::codegen::{ElementType, Interface, LoopStyle};
+use muplc::verify::{VerifyReport, run_calls_against_reference};
 
 use harness::{Block, Call, States};
 use tools::{Cross, FmaRunner, Matiec, say};
@@ -263,7 +263,7 @@ fn execute(
 fn compare<T: Element>(
     ir: &ControllerIr,
     variant: &Variant,
-    scenario: &[muplc::codegen::verify::ScenarioCall],
+    scenario: &[muplc::verify::ScenarioCall],
     calls: &[Call],
     values: &[Vec<f64>],
 ) -> Result<VerifyReport, String> {
@@ -574,12 +574,12 @@ fn matiec_runs_a_one_pass_for_loop_zero_times() {
             "FOR i := 1 TO 1 DO\n            x[i] := x_next[i];\n        END_FOR;",
         )
         .replacen("    pending : BOOL", "    i : INT;\n    pending : BOOL", 1);
-    let verified = muplc::codegen::verify(
+    let verified = muplc::verify::verify(
         &variant.st_source,
         &variant.controller,
         &variant.plant,
         &variant.options,
-        &muplc::codegen::VerifyScenario::default(),
+        &muplc::verify::VerifyScenario::default(),
     );
     assert!(
         verified.is_ok_and(|r| r.bit_identical),

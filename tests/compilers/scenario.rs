@@ -14,7 +14,7 @@
 //! interface, `ssMethodType` = 0 (initialize) at 0, 1500 and 2600, an
 //! unknown method 3 at 1200, 1201 and 2800, and 1 (step) otherwise.
 
-use muplc::codegen::verify::ScenarioCall;
+use muplc::verify::ScenarioCall;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -31,12 +31,13 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::CodegenError;
-use super::PlantInterface;
-use super::ir::ControllerIr;
-use super::options::{CodegenOptions, ElementType, Interface};
-use super::reference::{BlockInputs, BlockOutputs, Element, IdealController, ReferenceController};
+use super::VerifyError;
 use crate::antiwindup::DiscreteController;
+use crate::codegen::ir::ControllerIr;
+use crate::codegen::reference::{
+    BlockInputs, BlockOutputs, Element, IdealController, ReferenceController,
+};
+use crate::codegen::{CodegenOptions, ElementType, Interface, PlantInterface};
 
 /// Largest relative deviation accepted for LREAL code.
 pub const LREAL_TOLERANCE: f64 = 1e-12;
@@ -147,9 +148,9 @@ impl Observed {
 /// implementation of the generated code (a test model, a PLC in the loop).
 pub trait BlockUnderTest {
     /// One call; `method` is `ssMethodType` for the PLC Coder interface.
-    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), CodegenError>;
+    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), VerifyError>;
     /// A value after the call, widened exactly to f64.
-    fn read(&self, what: Observed) -> Result<f64, CodegenError>;
+    fn read(&self, what: Observed) -> Result<f64, VerifyError>;
 }
 
 /// One call of a scenario: everything but the feedback through u_sat and
@@ -254,9 +255,9 @@ pub fn run_against_reference<T: Element>(
     controller: &DiscreteController,
     options: &CodegenOptions,
     scenario: &VerifyScenario,
-) -> Result<VerifyReport, CodegenError> {
+) -> Result<VerifyReport, VerifyError> {
     if scenario.samples < MIN_SAMPLES {
-        return Err(CodegenError::ScenarioTooShort {
+        return Err(VerifyError::ScenarioTooShort {
             samples: scenario.samples,
             minimum: MIN_SAMPLES,
         });
@@ -277,9 +278,9 @@ pub fn run_calls_against_reference<T: Element>(
     ir: &ControllerIr,
     controller: &DiscreteController,
     calls: &[ScenarioCall],
-) -> Result<VerifyReport, CodegenError> {
+) -> Result<VerifyReport, VerifyError> {
     if calls.len() < MIN_SAMPLES {
-        return Err(CodegenError::ScenarioTooShort {
+        return Err(VerifyError::ScenarioTooShort {
             samples: calls.len(),
             minimum: MIN_SAMPLES,
         });
@@ -415,53 +416,53 @@ pub fn run_calls_against_reference<T: Element>(
 }
 
 /// The interpreted function block (an instance of the compiled `.st` text).
-struct InterpretedBlock<'p> {
-    instance: crate::st::Instance<'p>,
+pub(super) struct InterpretedBlock<'p> {
+    pub(super) instance: crate::st::Instance<'p>,
     limits: crate::st::Limits,
     element_type: ElementType,
     loops: bool,
     plc_coder: bool,
-    source: &'p str,
+    pub(super) source: &'p str,
     /// The source's file name in diagnostics.
-    source_name: String,
+    pub(super) source_name: String,
 }
 
 impl<'p> InterpretedBlock<'p> {
     /// A fresh (power-up) instance of `options.fb_name` in `program`,
     /// compiled from `source`.
-    fn new(
+    pub(super) fn new(
         program: &'p crate::st::Program,
         source: &'p str,
         options: &CodegenOptions,
-    ) -> Result<Self, CodegenError> {
+    ) -> Result<Self, VerifyError> {
         let instance =
             program
                 .instantiate(&options.fb_name)
-                .map_err(|e| CodegenError::Interpreter {
+                .map_err(|e| VerifyError::Interpreter {
                     message: e.render(source, &default_source_name(options)),
                 })?;
         Ok(InterpretedBlock {
             instance,
             limits: crate::st::Limits::default(),
             element_type: options.element_type,
-            loops: options.loops == super::options::LoopStyle::Loops,
+            loops: options.loops == crate::codegen::LoopStyle::Loops,
             plc_coder: options.interface == Interface::PlcCoder,
             source,
             source_name: default_source_name(options),
         })
     }
 
-    fn runtime_error(&self, error: &crate::st::RuntimeError) -> CodegenError {
-        CodegenError::Interpreter {
+    fn runtime_error(&self, error: &crate::st::RuntimeError) -> VerifyError {
+        VerifyError::Interpreter {
             message: error.render(self.source, &self.source_name),
         }
     }
 
-    fn number(&self, value: crate::st::Value, what: &str) -> Result<f64, CodegenError> {
+    fn number(&self, value: crate::st::Value, what: &str) -> Result<f64, VerifyError> {
         match value {
             crate::st::Value::Real(v) => Ok(f64::from(v)),
             crate::st::Value::Lreal(v) => Ok(v),
-            other => Err(CodegenError::Interpreter {
+            other => Err(VerifyError::Interpreter {
                 message: format!("{what} is {other:?}, not a real number"),
             }),
         }
@@ -476,17 +477,17 @@ impl<'p> InterpretedBlock<'p> {
 }
 
 impl BlockUnderTest for InterpretedBlock<'_> {
-    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), CodegenError> {
+    fn call(&mut self, method: Option<i8>, inputs: &BlockInputs<f64>) -> Result<(), VerifyError> {
         use crate::st::Value;
         let (r, y, u_sat) = (
             self.real(inputs.r),
             self.real(inputs.y),
             self.real(inputs.u_sat),
         );
-        let mut set = |name: &str, value: Value| -> Result<(), CodegenError> {
+        let mut set = |name: &str, value: Value| -> Result<(), VerifyError> {
             self.instance
                 .set_input(name, value)
-                .map_err(|e| CodegenError::Interpreter {
+                .map_err(|e| VerifyError::Interpreter {
                     message: e.render(self.source, &self.source_name),
                 })
         };
@@ -504,7 +505,7 @@ impl BlockUnderTest for InterpretedBlock<'_> {
             .map_err(|e| self.runtime_error(&e))
     }
 
-    fn read(&self, what: Observed) -> Result<f64, CodegenError> {
+    fn read(&self, what: Observed) -> Result<f64, VerifyError> {
         let value = match what {
             Observed::U => self.instance.get("u"),
             Observed::ULimited => self.instance.get("u_limited"),
@@ -522,7 +523,7 @@ impl BlockUnderTest for InterpretedBlock<'_> {
 /// function block call by call against the Rust reference of `controller`
 /// through `plant` under `options` (see the module documentation). Returns the report if
 /// the block is equivalent (bit-identical for REAL, within
-/// [`LREAL_TOLERANCE`] for LREAL) and [`CodegenError::NotEquivalent`] with
+/// [`LREAL_TOLERANCE`] for LREAL) and [`VerifyError::NotEquivalent`] with
 /// the report, first mismatch included, if it is not.
 pub fn verify(
     st_source: &str,
@@ -530,7 +531,7 @@ pub fn verify(
     plant: &PlantInterface,
     options: &CodegenOptions,
     scenario: &VerifyScenario,
-) -> Result<VerifyReport, CodegenError> {
+) -> Result<VerifyReport, VerifyError> {
     verify_named(
         st_source,
         &default_source_name(options),
@@ -556,18 +557,17 @@ pub fn verify_named(
     plant: &PlantInterface,
     options: &CodegenOptions,
     scenario: &VerifyScenario,
-) -> Result<VerifyReport, CodegenError> {
+) -> Result<VerifyReport, VerifyError> {
     let ir = ControllerIr::build(controller, plant, options)?;
-    let program = crate::st::Program::compile(st_source).map_err(|diagnostics| {
-        CodegenError::Interpreter {
+    let program =
+        crate::st::Program::compile(st_source).map_err(|diagnostics| VerifyError::Interpreter {
             message: crate::st::diagnostics::render_list(
                 &diagnostics,
                 st_source,
                 source_name,
                 crate::st::diagnostics::MAX_LISTED,
             ),
-        }
-    })?;
+        })?;
     let mut block = InterpretedBlock::new(&program, st_source, options)?;
     block.source_name = source_name.to_string();
     let report = match options.element_type {
@@ -581,82 +581,7 @@ pub fn verify_named(
     if report.passed() {
         Ok(report)
     } else {
-        Err(CodegenError::NotEquivalent(Box::new(report)))
-    }
-}
-
-/// The interpreted function block as a [`crate::plant::Controller`], for
-/// software-in-the-loop runs: every call enabled without reset (and
-/// `ssMethodType = 1`), returning `u_valve`, the command that drives the
-/// actuator, and fed back the command applied; `reset` creates a fresh
-/// instance (power-up state).
-/// An interpreter error makes `step` return NaN, which the closed-loop
-/// runner reports; the error is kept in [`InterpretedLoopController::error`].
-pub struct InterpretedLoopController<'p> {
-    program: &'p crate::st::Program,
-    block: InterpretedBlock<'p>,
-    fb_name: String,
-    error: Option<String>,
-}
-
-impl<'p> InterpretedLoopController<'p> {
-    /// An instance of `options.fb_name` from the compiled `program`, whose
-    /// source text is `source` (for error messages).
-    pub fn new(
-        program: &'p crate::st::Program,
-        source: &'p str,
-        options: &CodegenOptions,
-    ) -> Result<Self, CodegenError> {
-        Ok(InterpretedLoopController {
-            program,
-            block: InterpretedBlock::new(program, source, options)?,
-            fb_name: options.fb_name.clone(),
-            error: None,
-        })
-    }
-
-    /// Names the source in diagnostics (default: the generated file's name).
-    pub fn named(mut self, source_name: &str) -> Self {
-        self.block.source_name = source_name.to_string();
-        self
-    }
-
-    /// The first interpreter error of the run, if any.
-    pub fn error(&self) -> Option<&str> {
-        self.error.as_deref()
-    }
-}
-
-impl crate::plant::Controller for InterpretedLoopController<'_> {
-    fn reset(&mut self) {
-        match self.program.instantiate(&self.fb_name) {
-            Ok(instance) => self.block.instance = instance,
-            Err(e) => {
-                self.error
-                    .get_or_insert_with(|| e.render(self.block.source, &self.block.source_name));
-            }
-        }
-    }
-
-    fn step(&mut self, r: f64, y: f64, u_applied_previous: f64) -> f64 {
-        let inputs = BlockInputs {
-            r,
-            y,
-            u_sat: u_applied_previous,
-            reset: false,
-            enable: true,
-        };
-        let result = self
-            .block
-            .call(Some(1), &inputs)
-            .and_then(|()| self.block.read(Observed::UValve));
-        match result {
-            Ok(u) => u,
-            Err(e) => {
-                self.error.get_or_insert_with(|| e.to_string());
-                f64::NAN
-            }
-        }
+        Err(VerifyError::NotEquivalent(Box::new(report)))
     }
 }
 
@@ -664,7 +589,7 @@ impl crate::plant::Controller for InterpretedLoopController<'_> {
 mod tests {
     use super::*;
     use crate::codegen::fixtures;
-    use crate::codegen::options::{LoopStyle, ResetMode};
+    use crate::codegen::{LoopStyle, ResetMode};
 
     /// A Rust model of the block: the reference itself, optionally with a
     /// defect from a given call on.
@@ -679,7 +604,7 @@ mod tests {
             &mut self,
             method: Option<i8>,
             inputs: &BlockInputs<f64>,
-        ) -> Result<(), CodegenError> {
+        ) -> Result<(), VerifyError> {
             let typed = inputs.to_element::<T>();
             match method {
                 Some(m) => {
@@ -693,7 +618,7 @@ mod tests {
             Ok(())
         }
 
-        fn read(&self, what: Observed) -> Result<f64, CodegenError> {
+        fn read(&self, what: Observed) -> Result<f64, VerifyError> {
             let out = self.block.outputs();
             let value = match what {
                 Observed::U => out.u.to_f64(),
@@ -729,7 +654,7 @@ mod tests {
         options: &CodegenOptions,
         defect_from: Option<usize>,
         scenario: &VerifyScenario,
-    ) -> Result<VerifyReport, CodegenError> {
+    ) -> Result<VerifyReport, VerifyError> {
         let ir = ControllerIr::build(k, &PlantInterface::default(), options)?;
         match options.element_type {
             ElementType::Real => run_against_reference::<f32>(
@@ -817,182 +742,8 @@ mod tests {
         };
         assert!(matches!(
             model_report(&k, &options, None, &scenario),
-            Err(CodegenError::ScenarioTooShort { .. })
+            Err(VerifyError::ScenarioTooShort { .. })
         ));
-    }
-}
-
-/// The reference block as a [`crate::plant::Controller`], for closed-loop
-/// runs: every call enabled, no reset, returning `u_valve`; `reset` is the
-/// power-up state.
-#[derive(Debug, Clone)]
-pub struct ReferenceLoopController<T: Element> {
-    block: ReferenceController<T>,
-}
-
-impl<T: Element> ReferenceLoopController<T> {
-    pub fn new(ir: &ControllerIr) -> Result<Self, CodegenError> {
-        Ok(ReferenceLoopController {
-            block: ReferenceController::new(ir)?,
-        })
-    }
-}
-
-impl<T: Element> crate::plant::Controller for ReferenceLoopController<T> {
-    fn reset(&mut self) {
-        self.block.initialize();
-    }
-
-    fn step(&mut self, r: f64, y: f64, u_applied_previous: f64) -> f64 {
-        let inputs = BlockInputs {
-            r,
-            y,
-            u_sat: u_applied_previous,
-            reset: false,
-            enable: true,
-        };
-        self.block.step(&inputs.to_element::<T>()).u_valve.to_f64()
-    }
-}
-
-/// A software-in-the-loop run: `block` (one of the loop controllers of
-/// this module, which return the block's `u_valve`) closes the loop around
-/// `valve`, the raw actuator and plant with no compensation in the model,
-/// so the dead-band compensation that acts is the block's own. The
-/// actuator's limits are the valve-side images comp(u₀ + u_min),
-/// comp(u₀ + u_max) of the controller's limits; the command applied is fed
-/// back as u_sat.
-pub fn run_on_valve(
-    valve: &mut dyn crate::plant::Plant,
-    block: &mut dyn crate::plant::Controller,
-    reference: &[f64],
-    controller: &DiscreteController,
-    plant: &PlantInterface,
-) -> Result<crate::plant::ClosedLoopLog, crate::plant::PlantError> {
-    let map = plant.compensation;
-    let u0 = plant.operating_point.u;
-    crate::plant::run_closed_loop(
-        valve,
-        block,
-        reference,
-        map.apply(controller.u_min + u0),
-        map.apply(controller.u_max + u0),
-    )
-}
-
-/// The ideal f64 controller as a [`crate::plant::Controller`], returning
-/// its u_valve.
-#[derive(Debug, Clone)]
-pub struct IdealLoopController {
-    controller: DiscreteController,
-    reset: super::options::ResetMode,
-    plant: PlantInterface,
-    block: IdealController,
-}
-
-impl IdealLoopController {
-    pub fn new(
-        controller: &DiscreteController,
-        reset: super::options::ResetMode,
-        plant: &PlantInterface,
-    ) -> Self {
-        IdealLoopController {
-            controller: controller.clone(),
-            reset,
-            plant: *plant,
-            block: IdealController::new(controller, reset, plant),
-        }
-    }
-}
-
-impl crate::plant::Controller for IdealLoopController {
-    fn reset(&mut self) {
-        self.block = IdealController::new(&self.controller, self.reset, &self.plant);
-    }
-
-    fn step(&mut self, r: f64, y: f64, u_applied_previous: f64) -> f64 {
-        let inputs = BlockInputs {
-            r,
-            y,
-            u_sat: u_applied_previous,
-            reset: false,
-            enable: true,
-        };
-        self.block.step(&inputs).u_valve
-    }
-}
-
-#[cfg(test)]
-mod closed_loop_tests {
-    use super::*;
-    use crate::codegen::fixtures;
-    use crate::plant::{
-        SimulationOptions, SpoolValve, SpoolValveParams, band_limited_random_reference,
-        run_closed_loop, step_reference,
-    };
-
-    fn plant() -> SpoolValve {
-        SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default()).expect("plant")
-    }
-
-    #[test]
-    fn real_code_in_the_loop_tracks_the_ideal_closed_loop() {
-        let k = fixtures::spool_valve_pi();
-        let options = CodegenOptions::default();
-        let ir = ControllerIr::build(&k, &PlantInterface::default(), &options).expect("valid");
-        let reference = band_limited_random_reference(2.0, 0.5, 20.0, k.ts, 7).expect("reference");
-        let real = run_closed_loop(
-            &mut plant(),
-            &mut ReferenceLoopController::<f32>::new(&ir).expect("REAL"),
-            &reference,
-            k.u_min,
-            k.u_max,
-        )
-        .expect("runs");
-        let ideal = run_closed_loop(
-            &mut plant(),
-            &mut IdealLoopController::new(&k, options.reset, &PlantInterface::default()),
-            &reference,
-            k.u_min,
-            k.u_max,
-        )
-        .expect("runs");
-        // The loop tracks (the controller is meaningful): RMS error well
-        // below the RMS reference …
-        let rms = |v: &mut dyn Iterator<Item = f64>| {
-            let (sum, count) = v.fold((0.0, 0usize), |(s, c), x| (s + x * x, c + 1));
-            (sum / count as f64).sqrt()
-        };
-        let error = rms(&mut ideal.r.iter().zip(&ideal.y).map(|(r, y)| r - y));
-        let signal = rms(&mut ideal.r.iter().copied());
-        assert!(
-            error < 0.2 * signal,
-            "RMS tracking error {error} mm of {signal} mm"
-        );
-        // … and REAL arithmetic changes the closed loop by far less than the
-        // sensor noise (0.005 mm).
-        let deviation = real
-            .y
-            .iter()
-            .zip(&ideal.y)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        assert!(deviation < 1e-3, "closed-loop deviation {deviation} mm");
-        let step = step_reference(1.0, 0.1, 1.0, k.ts).expect("step");
-        let log = run_closed_loop(
-            &mut plant(),
-            &mut ReferenceLoopController::<f32>::new(&ir).expect("REAL"),
-            &step,
-            k.u_min,
-            k.u_max,
-        )
-        .expect("runs");
-        let metrics = crate::plant::step_metrics(&log, 1.0, 0.1).expect("metrics");
-        assert!(metrics.overshoot_percent < 25.0, "{metrics:?}");
-        assert!(
-            metrics.settling_time.is_some_and(|t| t < 0.5),
-            "{metrics:?}"
-        );
     }
 }
 
@@ -1003,10 +754,6 @@ mod interpreter_tests {
         controller_cases, low_order_cases, meta, option_matrix, option_tag,
     };
     use crate::codegen::{PlantInterface, fixtures, generate};
-    use crate::plant::{
-        SimulationOptions, SpoolValve, SpoolValveParams, band_limited_random_reference,
-        run_closed_loop,
-    };
 
     #[test]
     fn every_option_combination_is_equivalent_to_the_reference() {
@@ -1153,7 +900,7 @@ mod interpreter_tests {
         let code = generate(k, plant, &options, &meta()).expect("generates");
         let corrupted = corrupt_after(&code.st_source, "PF_GAIN : REAL := ", 5);
         match verify(&corrupted, k, plant, &options, &scenario) {
-            Err(CodegenError::NotEquivalent(report)) => {
+            Err(VerifyError::NotEquivalent(report)) => {
                 let mismatch = report.first_mismatch.as_ref().expect("located");
                 assert_eq!(mismatch.variable, "r_f", "{mismatch:?}");
             }
@@ -1162,7 +909,7 @@ mod interpreter_tests {
         let unfiltered = generate(k, plant, &CodegenOptions::default(), &meta()).expect("plain");
         assert!(matches!(
             verify(&unfiltered.st_source, k, plant, &options, &scenario),
-            Err(CodegenError::Interpreter { .. } | CodegenError::NotEquivalent(_))
+            Err(VerifyError::Interpreter { .. } | VerifyError::NotEquivalent(_))
         ));
     }
 
@@ -1178,96 +925,17 @@ mod interpreter_tests {
         let plain = generate(&k, &PlantInterface::default(), &options, &meta()).expect("plain");
         assert!(matches!(
             verify(&plain.st_source, &k, &plant, &options, &scenario),
-            Err(CodegenError::Interpreter { .. } | CodegenError::NotEquivalent(_))
+            Err(VerifyError::Interpreter { .. } | VerifyError::NotEquivalent(_))
         ));
         let code = generate(&k, &plant, &options, &meta()).expect("compensated");
         for marker in ["COMP_D : REAL := ", "COMP_INV_SLOPE : REAL := "] {
             let corrupted = corrupt_after(&code.st_source, marker, 4);
             match verify(&corrupted, &k, &plant, &options, &scenario) {
-                Err(CodegenError::NotEquivalent(report)) => {
+                Err(VerifyError::NotEquivalent(report)) => {
                     assert!(report.first_mismatch.is_some(), "{marker}");
                 }
                 other => panic!("{marker}: corrupted file passed: {other:?}"),
             }
-        }
-    }
-
-    /// The deployed code in closed loop with the raw valve (the
-    /// compensation done by the interpreted block itself, `run_on_valve`)
-    /// gives the step responses that the nonlinear evaluation computes for
-    /// the f64 controller on `CompensatedPlant`, to the REAL rounding of the
-    /// block; the same block without its compensation does not.
-    #[test]
-    fn software_in_the_loop_on_the_raw_valve_matches_the_compensated_evaluation() {
-        use crate::antiwindup::{EvaluationOptions, RandomReferenceOptions, evaluate};
-        use crate::plant::step_reference;
-        let k = fixtures::spool_valve_pi();
-        let plant = fixtures::valve_compensation();
-        let evaluation_options = EvaluationOptions {
-            step_amplitudes_mm: vec![0.5, 2.5],
-            random_reference: RandomReferenceOptions {
-                duration: 0.5,
-                ..RandomReferenceOptions::default()
-            },
-            ..EvaluationOptions::default()
-        };
-        let evaluation = evaluate(
-            &SpoolValveParams::default(),
-            &SimulationOptions::default(),
-            &k,
-            &k,
-            &evaluation_options,
-            &plant.compensation,
-        )
-        .expect("evaluation runs");
-        let options = CodegenOptions::default();
-        let sil = |plant: &PlantInterface, amplitude: f64| {
-            let code = generate(&k, plant, &options, &meta()).expect("generates");
-            let program = crate::st::Program::compile(&code.st_source).expect("compiles");
-            let mut block = InterpretedLoopController::new(&program, &code.st_source, &options)
-                .expect("instance");
-            let reference = step_reference(
-                amplitude,
-                evaluation_options.step_time,
-                evaluation_options.duration,
-                k.ts,
-            )
-            .expect("step");
-            let mut valve =
-                SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default())
-                    .expect("plant");
-            run_on_valve(&mut valve, &mut block, &reference, &k, plant).expect("runs")
-        };
-        let max_deviation = |a: &[f64], b: &[f64]| {
-            assert_eq!(a.len(), b.len());
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max)
-        };
-        for step in &evaluation.steps {
-            let expected = &step.plain.trace;
-            let deployed = sil(&plant, step.amplitude_mm);
-            // The valve command: comp of the applied controller output.
-            let command: Vec<f64> = expected
-                .u_sat
-                .iter()
-                .map(|&u| plant.compensation.apply(u))
-                .collect();
-            let dy = max_deviation(&deployed.y, &expected.y);
-            let du = max_deviation(&deployed.u_sat, &command);
-            // REAL rounding of the block (≈ 1e-7 relative) carried through
-            // the loop: measured 1.6e-7 mm at 0.5 mm, 7.6e-7 mm at 2.5 mm
-            // (saturated), against 0.34 and 0.43 mm without compensation.
-            assert!(dy < 1e-5, "{} mm: max |dy| = {dy} mm", step.amplitude_mm);
-            assert!(du < 1e-5, "{} mm: max |du| = {du}", step.amplitude_mm);
-            let raw = sil(&PlantInterface::default(), step.amplitude_mm);
-            let dy_raw = max_deviation(&raw.y, &expected.y);
-            assert!(
-                dy_raw > 100.0 * dy.max(1e-5),
-                "{} mm: the uncompensated block is as close ({dy_raw} mm)",
-                step.amplitude_mm
-            );
         }
     }
 
@@ -1299,8 +967,8 @@ mod interpreter_tests {
             ),
             (
                 CodegenOptions {
-                    loops: super::super::options::LoopStyle::Unrolled,
-                    coefficients: super::super::options::CoefficientStorage::Literals,
+                    loops: crate::codegen::LoopStyle::Unrolled,
+                    coefficients: crate::codegen::CoefficientStorage::Literals,
                     element_type: ElementType::Lreal,
                     ..CodegenOptions::default()
                 },
@@ -1320,7 +988,7 @@ mod interpreter_tests {
                 &options,
                 &VerifyScenario::default(),
             ) {
-                Err(CodegenError::NotEquivalent(report)) => {
+                Err(VerifyError::NotEquivalent(report)) => {
                     let mismatch = report.first_mismatch.as_ref().expect("located");
                     // The state update is the first to use the coefficient:
                     // a state differs on the second call at the latest
@@ -1354,7 +1022,7 @@ mod interpreter_tests {
                 &options,
                 &VerifyScenario::default()
             ),
-            Err(CodegenError::Interpreter { .. })
+            Err(VerifyError::Interpreter { .. })
         ));
         let renamed = CodegenOptions {
             fb_name: "FB_Other".to_string(),
@@ -1368,62 +1036,7 @@ mod interpreter_tests {
                 &renamed,
                 &VerifyScenario::default()
             ),
-            Err(CodegenError::Interpreter { .. })
+            Err(VerifyError::Interpreter { .. })
         ));
-    }
-
-    #[test]
-    fn software_in_the_loop_reproduces_the_rust_closed_loop() {
-        let k = fixtures::spool_valve_pi();
-        let reference = band_limited_random_reference(2.0, 0.5, 20.0, k.ts, 7).expect("reference");
-        for options in [
-            CodegenOptions::default(),
-            CodegenOptions {
-                element_type: ElementType::Lreal,
-                loops: super::super::options::LoopStyle::Unrolled,
-                interface: Interface::PlcCoder,
-                ..CodegenOptions::default()
-            },
-        ] {
-            let ir = ControllerIr::build(&k, &PlantInterface::default(), &options).expect("valid");
-            let code =
-                generate(&k, &PlantInterface::default(), &options, &meta()).expect("generates");
-            let program = crate::st::Program::compile(&code.st_source).expect("compiles");
-            let plant = || {
-                SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default())
-                    .expect("plant")
-            };
-            let mut interpreted =
-                InterpretedLoopController::new(&program, &code.st_source, &options)
-                    .expect("instance");
-            let sil = run_closed_loop(&mut plant(), &mut interpreted, &reference, k.u_min, k.u_max)
-                .unwrap_or_else(|e| panic!("{e}: {:?}", interpreted.error()));
-            let rust = match options.element_type {
-                ElementType::Real => run_closed_loop(
-                    &mut plant(),
-                    &mut ReferenceLoopController::<f32>::new(&ir).expect("REAL"),
-                    &reference,
-                    k.u_min,
-                    k.u_max,
-                ),
-                ElementType::Lreal => run_closed_loop(
-                    &mut plant(),
-                    &mut ReferenceLoopController::<f64>::new(&ir).expect("LREAL"),
-                    &reference,
-                    k.u_min,
-                    k.u_max,
-                ),
-            }
-            .expect("runs");
-            assert_eq!(sil.u.len(), reference.len());
-            // The plant is deterministic, so equal controller outputs give
-            // equal trajectories: the SIL loop is the Rust loop, bit for bit.
-            for (i, (a, b)) in sil.u.iter().zip(&rust.u).enumerate() {
-                assert_eq!(a.to_bits(), b.to_bits(), "u at sample {i}");
-            }
-            for (i, (a, b)) in sil.y.iter().zip(&rust.y).enumerate() {
-                assert_eq!(a.to_bits(), b.to_bits(), "y at sample {i}");
-            }
-        }
     }
 }
