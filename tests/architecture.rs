@@ -67,10 +67,9 @@ const FORBIDDEN: &[(&str, &str, &str)] = &[
 ];
 
 /// Circles that exist today (module, its members sorted), each still to
-/// be broken (issue 18):
-/// - the crate root: `config` takes `VerificationOptions` from `pipeline`
-///   (to move to the verification stage that owns it).
-const KNOWN_CIRCLES: &[(&str, &[&str])] = &[("", &["config", "error", "pipeline"])];
+/// be broken. None are left (issue 18); a circle that must stay for a
+/// while is listed here with why, and the test fails when it goes.
+const KNOWN_CIRCLES: &[(&str, &[&str])] = &[];
 
 /// One source file, its code blanked as the module docs say.
 struct SourceFile {

@@ -21,10 +21,10 @@ use crate::antiwindup::{
 use crate::codegen::CodegenOptions;
 use crate::design_check::DesignCheckOptions;
 use crate::ident::IdentOptions;
-use crate::pipeline::VerificationOptions;
 use crate::plant::{ExperimentConfig, SimulationOptions, SpoolValveParams};
 use crate::robustness::RobustnessOptions;
 use crate::synth::{ReductionOptions, SynthesisOptions, WeightsConfig};
+use crate::verify::VerificationOptions;
 
 pub mod limits;
 

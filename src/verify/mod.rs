@@ -21,6 +21,7 @@
 
 pub mod closed_loop;
 pub mod equivalence;
+mod options;
 
 pub use closed_loop::{
     IdealLoopController, InterpretedLoopController, ReferenceLoopController, run_on_valve,
@@ -29,6 +30,7 @@ pub use equivalence::{
     BlockUnderTest, LREAL_TOLERANCE, MIN_SAMPLES, Mismatch, Observed, ScenarioCall, VerifyReport,
     VerifyScenario, run_against_reference, run_calls_against_reference, verify, verify_named,
 };
+pub use options::{MAX_VERIFICATION_SAMPLES, SIL_STEP_TIME, VerificationOptions};
 
 use crate::codegen::CodegenError;
 
