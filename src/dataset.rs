@@ -107,6 +107,16 @@ pub struct Units {
     pub y: String,
 }
 
+/// ` V` after a value in `unit`; nothing for no unit or the
+/// dimensionless "1".
+pub fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() || unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
 impl Units {
     /// The units a data set carries.
     pub fn of(data: &Dataset) -> Units {

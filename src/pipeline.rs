@@ -692,7 +692,7 @@ pub fn generate_code(
             "the interpreted block and the Rust reference diverge in closed loop: \
              max |Δy| = {:e}{}, max |Δu| = {:e}",
             sil.max_output_deviation,
-            unit_suffix(&unit),
+            crate::dataset::unit_suffix(&unit),
             sil.max_control_deviation
         )));
     }
@@ -858,16 +858,6 @@ pub fn output_unit(config: &Config, test_plant: &TestPlant) -> String {
         "mm".to_string()
     } else {
         config.y_unit.clone().unwrap_or_default()
-    }
-}
-
-/// ` mm` after a value in `unit`; nothing for no unit or the
-/// dimensionless "1".
-pub fn unit_suffix(unit: &str) -> String {
-    if unit.is_empty() || unit == "1" {
-        String::new()
-    } else {
-        format!(" {unit}")
     }
 }
 

@@ -220,7 +220,7 @@ pub(super) fn run(global: Global, config_path: Option<&Path>) -> Result<(), Fail
             "step tests on {} (overshoot %, plain → anti-windup; plain: saturated share of samples, peak |u|):",
             evaluation.plant.label()
         );
-        let unit = pipeline::unit_suffix(&pipeline::output_unit(&config, &evaluation.plant));
+        let unit = muplc::dataset::unit_suffix(&pipeline::output_unit(&config, &evaluation.plant));
         for s in &evaluation.steps {
             println!(
                 "  {:>7.4}{unit}: {:>6.1} → {:>6.1}   {:>5.1} %  {:>5.2}",

@@ -20,7 +20,7 @@ use super::ir::{Coefficient, ControllerIr, Operand, Product, StateLayout, Sum};
 use super::literals::{format_real_literal, typed_real_literal};
 use super::options::{CodegenOptions, CoefficientStorage, ElementType, Interface, LoopStyle};
 use super::{CodegenError, CostPerCall, GenerationMeta};
-use crate::dataset::Units;
+use crate::dataset::{Units, unit_suffix};
 
 /// Products per line of an unrolled sum.
 const PRODUCTS_PER_LINE: usize = 4;
@@ -337,16 +337,6 @@ struct PrefilterText {
     samples: String,
     pole: String,
     gain: String,
-}
-
-/// ` V` after a value of u or y; nothing for an unknown or dimensionless
-/// ("1") unit.
-fn value_unit(unit: &str) -> String {
-    if unit.is_empty() || unit == "1" {
-        String::new()
-    } else {
-        format!(" {unit}")
-    }
 }
 
 /// The units appended to the comments of the signals and limits.
@@ -1206,7 +1196,7 @@ pub(crate) fn render_pou(
             Some(_) => {
                 let op = ir.plant_interface().operating_point;
                 let (u, y) = units.map_or((String::new(), String::new()), |units| {
-                    (value_unit(&units.u), value_unit(&units.y))
+                    (unit_suffix(&units.u), unit_suffix(&units.y))
                 });
                 Some(OperatingPointText {
                     u0: format!("{}{u}", op.u),

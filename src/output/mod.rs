@@ -498,36 +498,6 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     write_file_with(&Disk, path, bytes)
 }
 
-/// The temporaries of earlier, killed writes of the file `path`.
-fn stale_temporaries(path: &Path) -> Vec<PathBuf> {
-    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
-        return Vec::new();
-    };
-    let dir = if dir.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        dir
-    };
-    let prefix = format!(".{}.muplc-", name.to_string_lossy());
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Vec::new();
-    };
-    let mut stale: Vec<PathBuf> = entries
-        .filter_map(Result::ok)
-        .filter(|entry| entry.file_type().is_ok_and(|t| t.is_file()))
-        .filter(|entry| {
-            entry
-                .file_name()
-                .to_str()
-                .and_then(|n| n.strip_prefix(&prefix))
-                .is_some_and(transaction::is_id)
-        })
-        .map(|entry| dir.join(entry.file_name()))
-        .collect();
-    stale.sort();
-    stale
-}
-
 pub(crate) fn write_file_with(ops: &dyn Ops, path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     if path.is_dir() {
         return Err(OutputError::Refused {
@@ -550,7 +520,7 @@ pub(crate) fn write_file_with(ops: &dyn Ops, path: &Path, bytes: &[u8]) -> Resul
     // because the lock walks the parents (a bare name's parent is "").
     let absolute = std::path::absolute(path).map_err(|e| OutputError::io(path, "resolving", e))?;
     let _lock = Lock::acquire(&absolute)?;
-    for stale in stale_temporaries(path) {
+    for stale in transaction::stale_file_temporaries(&absolute) {
         // A temporary that cannot be removed is left; the write goes on.
         let _ = ops.remove_file(&stale);
     }

@@ -123,6 +123,20 @@ fn leftovers(target: &Path) -> Vec<(PathBuf, Leftover)> {
     found
 }
 
+/// The temporaries that killed single-file writes of `target` left: the
+/// regular files among its staging leftovers whose suffix is a
+/// transaction id ([`super::write_file`]).
+pub(crate) fn stale_file_temporaries(target: &Path) -> Vec<PathBuf> {
+    leftovers(target)
+        .into_iter()
+        .filter(|(path, kind)| {
+            matches!(kind, Leftover::Stage(id) if is_id(id))
+                && std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file())
+        })
+        .map(|(path, _)| path)
+        .collect()
+}
+
 fn exists(path: &Path) -> bool {
     std::fs::symlink_metadata(path).is_ok()
 }
