@@ -3,7 +3,8 @@
 //! Three cases: the default identification experiment (two 60 s records
 //! at Ts = 0.01 s), one second at a constant mid duty (PWM switching all the
 //! time, the inner loop alone), and a 2 s closed-loop step with a PI
-//! controller called once per Ts. Before divan's table, `main` prints the
+//! controller called once per Ts, at the closed-loop tolerance as every
+//! closed-loop run of the pipeline (`SimulationOptions::closed_loop`). Before divan's table, `main` prints the
 //! real-time factor of each (simulated seconds per wall-clock second, the
 //! fastest of a few runs); the counters make divan's "item/s" divided by
 //! 1000 the same factor.
@@ -95,7 +96,12 @@ fn main() {
         let mid_duty = real_time_factor(1.0, 20, || {
             half_duty(&mut valve);
         });
-        let closed_loop = real_time_factor(2.0, 10, || closed_loop_step(&mut valve, &reference));
+        let mut closed = SpoolValve::new(
+            SpoolValveParams::default(),
+            options(integrator).closed_loop(),
+        )
+        .unwrap();
+        let closed_loop = real_time_factor(2.0, 10, || closed_loop_step(&mut closed, &reference));
         println!(
             "  {integrator:?}: identification 2 × {duration} s {identification:.0}×, \
              1 s at half duty {mid_duty:.0}×, 2 s closed-loop PI step {closed_loop:.0}×"
@@ -122,7 +128,11 @@ fn one_second_at_half_duty(bencher: Bencher, integrator: Integrator) {
 
 #[divan::bench(args = INTEGRATORS, sample_count = 10, sample_size = 1)]
 fn closed_loop_pi_step_2_s(bencher: Bencher, integrator: Integrator) {
-    let mut valve = SpoolValve::new(SpoolValveParams::default(), options(integrator)).unwrap();
+    let mut valve = SpoolValve::new(
+        SpoolValveParams::default(),
+        options(integrator).closed_loop(),
+    )
+    .unwrap();
     let reference = step_reference(1.5, 0.1, 2.0, 0.01).unwrap();
     bencher
         .counter(ItemsCount::new(2000usize))

@@ -9,11 +9,13 @@
 
 use std::time::Instant;
 
+use muplc::codegen::ir::ControllerIr;
 use muplc::config::Config;
 use muplc::pipeline::robustness_input;
 use muplc::pipeline::{self, Silent};
-use muplc::plant::{SpoolValve, step_reference};
+use muplc::plant::{Plant, SpoolValve, step_reference};
 use muplc::robustness::{Campaign, summarize};
+use muplc::verify::{ReferenceLoopController, run_on_valve};
 
 fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
@@ -76,10 +78,11 @@ fn main() -> anyhow::Result<()> {
         if disturbance.enabled { "on" } else { "off" },
     );
 
-    // Where the time of one run goes: the plant alone over a recorded
-    // control sequence, against the whole run with the interpreted block.
+    // Where the time of one run goes: the plant alone, replaying the control
+    // sequence that the shipped block (its Rust f32 reference) applied to
+    // the nominal valve in the 2.5 mm step, against the whole run with the
+    // interpreted block.
     let campaign = Campaign::new(input)?;
-    let reference = step_reference(2.5, o.step_time, o.duration, campaign.input().simulation.ts)?;
     let one = Instant::now();
     let reps = 20;
     for _ in 0..reps {
@@ -88,19 +91,50 @@ fn main() -> anyhow::Result<()> {
     let per_valve = one.elapsed().as_secs_f64() / reps as f64;
     let draw = campaign.draw(0);
     let mut valve = SpoolValve::new(draw.plant.clone(), draw.simulation.clone())?;
-    let duty: Vec<f64> = reference
+    let shipped = campaign
+        .input()
+        .controllers
         .iter()
-        .map(|r| (0.3 * r).clamp(-1.0, 1.0))
-        .collect();
-    let plant_only = Instant::now();
-    for _ in 0..reps {
-        muplc::plant::simulate_open_loop(&mut valve, &duty)?;
+        .find(|c| c.shipped)
+        .expect("a shipped controller");
+    let interface = &campaign.input().interface;
+    let ir = ControllerIr::build(&shipped.controller, interface, &shipped.codegen)?;
+    let mut plant_seconds = 0.0;
+    for &amplitude in &o.step_amplitudes_mm {
+        let reference = step_reference(
+            amplitude,
+            o.step_time,
+            o.duration,
+            campaign.input().simulation.ts,
+        )?;
+        let log = run_on_valve(
+            &mut valve,
+            &mut ReferenceLoopController::<f32>::new(&ir)?,
+            &reference,
+            &shipped.controller,
+            interface,
+        )?;
+        let plant_only = Instant::now();
+        for _ in 0..reps {
+            valve.reset();
+            muplc::plant::simulate_open_loop(&mut valve, &log.u_sat)?;
+        }
+        let per_run = plant_only.elapsed().as_secs_f64() / reps as f64;
+        plant_seconds += per_run;
+        let steps = valve.step_counts();
+        println!(
+            "  plant alone in the {amplitude} mm step of the shipped block: {:.2} ms ({:.0}× real time, {:.1} steps per sample at tolerance {:e})",
+            1e3 * per_run,
+            o.duration / per_run,
+            (steps.accepted + steps.rejected) as f64 / log.u_sat.len() as f64,
+            draw.simulation.tolerance,
+        );
     }
-    let plant_per_run = plant_only.elapsed().as_secs_f64() / reps as f64;
+    let plant_per_run = plant_seconds / o.step_amplitudes_mm.len() as f64;
     // In runs of the step's length.
     let runs_per_valve = simulated_per_valve / o.duration;
     println!(
-        "one valve: {:.1} ms ({:.2} ms per step-long run); plant alone {:.2} ms per run ({:.0}× real time), so the interpreter and the rest take {:.2} ms",
+        "one valve: {:.1} ms ({:.2} ms per step-long run); plant alone {:.2} ms per step run on average ({:.0}× real time), so the interpreter and the rest take {:.2} ms",
         1e3 * per_valve,
         1e3 * per_valve / runs_per_valve,
         1e3 * plant_per_run,

@@ -751,7 +751,7 @@ pub fn software_in_the_loop(
         let mut model;
         let actuated: &mut dyn plant::Plant = match test_plant {
             TestPlant::EmbeddedValve => {
-                valve = SpoolValve::new(config.plant.clone(), config.simulation.clone())?;
+                valve = SpoolValve::new(config.plant.clone(), config.simulation.closed_loop())?;
                 &mut valve
             }
             TestPlant::IdentifiedModel { g, .. } => {

@@ -1,8 +1,10 @@
 //! The architecture invariants of `ARCHITECTURE.md` that the source text
 //! can show, checked without tools.
 //!
-//! Every file under `src/` (but `main.rs` and `cli/`, the binary and its
-//! modules, whose `crate` is another crate) is read; comments, string and
+//! Every file under `src/` is read, as two crates: the library (`lib.rs`
+//! and its modules) and the binary (`main.rs` and `cli/`, whose `crate` is
+//! the binary and which reach the library as `muplc::…`, a path into
+//! another crate that neither test follows); comments, string and
 //! character literals and `#[cfg(test)]` items are blanked out, and files
 //! declared by a `#[cfg(test)] mod x;` are left out (test code may reach
 //! anywhere). What remains is searched for `use` declarations and for
@@ -108,14 +110,15 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// `src/a/mod.rs` → `a`, `src/a/b.rs` → `a::b`, `src/lib.rs` → the root.
+/// `src/a/mod.rs` → `a`, `src/a/b.rs` → `a::b`, `src/lib.rs` and
+/// `src/main.rs` → the root of their crate.
 fn module_of(relative: &Path) -> Module {
     let mut parts: Module = relative
         .iter()
         .map(|p| p.to_string_lossy().into_owned())
         .collect();
     let last = parts.pop().unwrap_or_default();
-    if last != "mod.rs" && last != "lib.rs" {
+    if last != "mod.rs" && last != "lib.rs" && last != "main.rs" {
         parts.push(last.trim_end_matches(".rs").to_string());
     }
     parts
@@ -428,8 +431,24 @@ struct Crate {
     files: BTreeMap<Module, SourceFile>,
 }
 
+/// The two crates whose sources share `src/`.
+#[derive(Clone, Copy, PartialEq)]
+enum Target {
+    /// `lib.rs` and everything but the binary's files.
+    Library,
+    /// `main.rs` and `cli/`.
+    Binary,
+}
+
+impl Target {
+    fn owns(self, relative: &Path) -> bool {
+        let binary = relative == Path::new("main.rs") || relative.starts_with("cli");
+        binary == (self == Target::Binary)
+    }
+}
+
 impl Crate {
-    fn read() -> Crate {
+    fn read(target: Target) -> Crate {
         let src = repository().join("src");
         let mut paths = Vec::new();
         rust_files(&src, &mut paths);
@@ -437,7 +456,7 @@ impl Crate {
         let mut test_only: BTreeSet<Module> = BTreeSet::new();
         for path in paths {
             let relative = path.strip_prefix(&src).expect("below src");
-            if relative == Path::new("main.rs") || relative.starts_with("cli") {
+            if !target.owns(relative) {
                 continue;
             }
             let module = module_of(relative);
@@ -632,8 +651,20 @@ fn module_name(m: &[String]) -> String {
 
 #[test]
 fn no_import_circle_among_the_files_of_a_module() {
-    let krate = Crate::read();
-    let edges = sibling_edges(&krate.references());
+    let library = Crate::read(Target::Library);
+    let binary = Crate::read(Target::Binary);
+    // The binary's files sit below `cli`: its circles are named by that
+    // module and cannot be mistaken for the library's.
+    assert!(
+        binary.files.keys().all(|m| m.is_empty() || m[0] == "cli"),
+        "the binary has files outside src/cli/"
+    );
+    assert!(
+        binary.files.len() > 5,
+        "the binary's subcommand files are read"
+    );
+    let mut edges = sibling_edges(&library.references());
+    edges.extend(sibling_edges(&binary.references()));
     let found = circles(&edges);
     let known: BTreeSet<(Module, Vec<String>)> = KNOWN_CIRCLES
         .iter()
@@ -672,7 +703,7 @@ fn no_import_circle_among_the_files_of_a_module() {
 
 #[test]
 fn layers_depend_only_downwards() {
-    let krate = Crate::read();
+    let krate = Crate::read(Target::Library);
     for (from, to, _) in FORBIDDEN {
         for m in [from, to] {
             assert!(
@@ -734,7 +765,20 @@ fn the_reader_finds_what_is_written_and_only_that() {
         ]
     );
 
-    let krate = Crate::read();
+    // The binary is read as its own crate: its subcommands' references to
+    // the shared helpers are seen, and nothing of the library is in it.
+    let binary = Crate::read(Target::Binary);
+    assert!(
+        binary
+            .references()
+            .iter()
+            .any(|r| r.from == words(&["cli", "run"]) && r.to == words(&["cli", "common"])),
+        "cli/run.rs → cli/common.rs is not seen"
+    );
+    assert!(!binary.files.contains_key(&words(&["pipeline"])));
+
+    let krate = Crate::read(Target::Library);
+    assert!(!krate.files.contains_key(&words(&["cli"])));
     // A re-export is followed to the file that defines the item.
     let decomposition = vec!["antiwindup".to_string(), "decomposition".to_string()];
     let path = krate

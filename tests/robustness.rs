@@ -237,8 +237,12 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
     };
     let ir = ControllerIr::build(&k, &interface, &CodegenOptions::default()).expect("ir");
     for &amplitude in &options.step_amplitudes_mm {
-        let mut valve =
-            SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default()).unwrap();
+        // A closed-loop run: at the closed-loop tolerance, as the campaign.
+        let mut valve = SpoolValve::new(
+            SpoolValveParams::default(),
+            SimulationOptions::default().closed_loop(),
+        )
+        .unwrap();
         let reference =
             step_reference(amplitude, options.step_time, options.duration, 0.01).unwrap();
         let log = run_closed_loop(
@@ -296,8 +300,12 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
             t.seed,
         )
         .unwrap();
-        let mut valve =
-            SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default()).unwrap();
+        // A closed-loop run: at the closed-loop tolerance, as the campaign.
+        let mut valve = SpoolValve::new(
+            SpoolValveParams::default(),
+            SimulationOptions::default().closed_loop(),
+        )
+        .unwrap();
         let log = run_closed_loop(
             &mut valve,
             &mut ReferenceLoopController::<f32>::new(&ir).unwrap(),
@@ -322,8 +330,11 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
     // disturbance sample, assembled here by advancing it sample by sample.
     let d = &options.supply_disturbance;
     let reference = step_reference(d.setpoint_mm, d.step_time, d.duration, 0.01).unwrap();
-    let mut valve =
-        SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default()).unwrap();
+    let mut valve = SpoolValve::new(
+        SpoolValveParams::default(),
+        SimulationOptions::default().closed_loop(),
+    )
+    .unwrap();
     let mut block = ReferenceLoopController::<f32>::new(&ir).unwrap();
     let (u_min, u_max) = (compensation.apply(k.u_min), compensation.apply(k.u_max));
     let at = (d.disturbance_time / 0.01).round() as usize;

@@ -445,7 +445,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : 4abb26405e6ed58a32565102732722d45279dded724f944551d5df6da5b82876
+Config hash : d32b15454f0ae4b0e2d5c30c6e903bb65eec92a6ea0a707e042e78e0c3c58cb6
 Source      : dryer: mu-controller of order 18 reduced to 5, anti-windup M = 0
 
 Sample time : Ts = 0.080000000000000002 s. Call this block exactly once per Ts, from a

@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 8c7af504818f672ed929e0b0001e1bf25f44b1baf19ee59feff3518a5cd47ffb
+    Config hash : a6134267be4374902abac84243d521fb283c1f8825e6d48442f195913b4553f4
     Source      : measured_data: mu-controller of order 22 reduced to 7, anti-windup M = B2 + H12
 
     Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

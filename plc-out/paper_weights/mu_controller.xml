@@ -464,7 +464,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : 641674db149848006c16b67dae686970f5b40842a76ce8cf44936f391087b963
+Config hash : 85b817c74866f3a99b78d6ca1bf90bb659b258788d0c14a8a7de1911733a88b6
 Source      : paper_weights: mu-controller of order 14 reduced to 4, anti-windup M = B2 + H12
 
 Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

@@ -3,7 +3,7 @@
     GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
     Generator   : muplc 0.1.0
-    Config hash : 76131916f4c7c833a0ab4a200d265d0d849bb9469faa9623c74b44defc201a1d
+    Config hash : 78fc0a2bb7d076e040e6a3e60332aa6849a7bb81bcb51a782e8b8bbc3b3985ff
     Source      : prefilter: mu-controller of order 20 reduced to 6, anti-windup M = B2 + H12
 
     Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

@@ -542,7 +542,7 @@
 GENERATED FILE - DO NOT EDIT. Regenerate it with muplc instead.
 
 Generator   : muplc 0.1.0
-Config hash : 71ee3245136a08bc70a9210d2d3d1c9946b011b11eeae42781c66847d9445f31
+Config hash : d4eedd36e5d5f667d900f8749e510c7bf935637e317bf3bd8a3be44372fdc2de
 Source      : spool_valve: mu-controller of order 20 reduced to 6, anti-windup M = B2 + H12
 
 Sample time : Ts = 0.01 s. Call this block exactly once per Ts, from a

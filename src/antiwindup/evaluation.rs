@@ -576,7 +576,7 @@ pub fn evaluate_prefiltered(
 ) -> Result<EvaluationReport, AntiWindupError> {
     options.validate()?;
     check_controllers(plain, modified, sim.ts)?;
-    let mut raw_valve = SpoolValve::new(plant.clone(), sim.clone())?;
+    let mut raw_valve = SpoolValve::new(plant.clone(), sim.closed_loop())?;
     let mut valve = crate::plant::CompensatedPlant::new(&mut raw_valve, *compensation);
     let controllers = [("plain", plain), ("anti-windup", modified)];
     let steps = step_tests(

@@ -666,13 +666,15 @@ fn arx_dc_gain(data: &Dataset) -> f64 {
 }
 
 // The accuracy of the default (Rosenbrock) integrator against the RK4
-// reference, on what the pipeline uses: the identification experiment and a
-// closed-loop step. Both runs draw the same sensor noise, so the outputs
-// differ by the integration alone. The bound is a tenth of the sensor
-// noise's standard deviation (0.005 mm), so that no figure a user reads can
-// tell the integrators apart; the measured difference is a further factor
-// of about ten below it (and of the order of the reference's own error: RK4
-// at half its substep moves the same records by ≈ 4e-5 mm).
+// reference, on what the pipeline uses: the identification experiment (at
+// `tolerance`) and a closed-loop step (at `closed_loop_tolerance`). Both runs
+// draw the same sensor noise, so the outputs differ by the integration
+// alone. The bound is a tenth of the sensor noise's standard deviation
+// (0.005 mm), so that no figure a user reads can tell the integrators apart.
+// Measured: 8e-5 mm on the experiment (of the order of the reference's own
+// error: RK4 at half its substep moves the same records by ≈ 4e-5 mm) and
+// 2.4e-4 mm in the closed-loop step (1.1e-5 mm between RK4 and RK4 at half
+// its substep there).
 const INTEGRATOR_BOUND_MM: f64 = 0.1 * 0.005;
 
 #[test]
@@ -719,11 +721,14 @@ fn the_default_integrator_matches_the_rk4_reference_on_the_identification_experi
 
 #[test]
 fn the_default_integrator_matches_the_rk4_reference_in_closed_loop() {
+    // At the closed-loop tolerance, as every closed-loop run on the valve
+    // is simulated (the RK4 reference ignores it).
     let run = |integrator| {
         let options = SimulationOptions {
             integrator,
             ..SimulationOptions::default()
-        };
+        }
+        .closed_loop();
         let mut plant = SpoolValve::new(SpoolValveParams::default(), options).unwrap();
         let mut pi = TestPi {
             kp: 0.2,
@@ -804,21 +809,53 @@ fn the_rosenbrock_integrator_takes_far_fewer_steps_than_the_stable_rk4_substep()
 
 #[test]
 fn the_integrator_and_tolerance_keys_are_checked() {
-    let parsed: SimulationOptions =
-        toml::from_str("integrator = \"rk4_reference\"\ntolerance = 1e-7\n").unwrap();
+    let parsed: SimulationOptions = toml::from_str(
+        "integrator = \"rk4_reference\"\ntolerance = 1e-7\nclosed_loop_tolerance = 2e-6\n",
+    )
+    .unwrap();
     assert_eq!(parsed.integrator, Integrator::Rk4Reference);
     assert_eq!(parsed.tolerance, 1e-7);
+    assert_eq!(parsed.closed_loop_tolerance, 2e-6);
     assert!(toml::from_str::<SimulationOptions>("integrator = \"euler\"\n").is_err());
     for bad in [0.0, -1e-6, 0.1, f64::NAN] {
-        let options = SimulationOptions {
+        let open_loop = SimulationOptions {
             tolerance: bad,
             ..SimulationOptions::default()
         };
-        match options.validate() {
-            Err(PlantError::InvalidOption { field, .. }) => assert_eq!(field, "tolerance"),
-            other => panic!("tolerance {bad}: {other:?}"),
+        let closed_loop = SimulationOptions {
+            closed_loop_tolerance: bad,
+            ..SimulationOptions::default()
+        };
+        for (options, key) in [
+            (open_loop, "tolerance"),
+            (closed_loop, "closed_loop_tolerance"),
+        ] {
+            match options.validate() {
+                Err(PlantError::InvalidOption { field, .. }) => assert_eq!(field, key),
+                other => panic!("{key} {bad}: {other:?}"),
+            }
         }
     }
+}
+
+#[test]
+fn the_closed_loop_options_change_the_tolerance_alone() {
+    let options = SimulationOptions {
+        seed: 9,
+        pwm_phase: 0.25,
+        ..SimulationOptions::default()
+    };
+    let closed = options.closed_loop();
+    assert_eq!(closed.tolerance, options.closed_loop_tolerance);
+    assert_ne!(closed.tolerance, options.tolerance);
+    assert_eq!(
+        SimulationOptions {
+            tolerance: options.tolerance,
+            ..closed.clone()
+        },
+        options
+    );
+    assert_eq!(closed.closed_loop(), closed);
 }
 
 #[test]

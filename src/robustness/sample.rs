@@ -81,6 +81,9 @@ pub struct ValveDraw {
     /// Oil temperature (°C).
     pub oil_temperature_c: f64,
     pub plant: SpoolValveParams,
+    /// What the valve's closed-loop runs are simulated with: the run's
+    /// options at their closed-loop tolerance
+    /// ([`SimulationOptions::closed_loop`]), noise and PWM phase drawn.
     pub simulation: SimulationOptions,
 }
 
@@ -106,7 +109,8 @@ pub fn draw(
         };
     }
     let noise_seed = rng.next_u64();
-    let (plant, mut simulation) = apply(&options.parameters, &deviation, plant, sim);
+    // A closed-loop run: at the closed-loop tolerance.
+    let (plant, mut simulation) = apply(&options.parameters, &deviation, plant, &sim.closed_loop());
     if options.parameters.independent_noise {
         simulation.seed = noise_seed;
     }

@@ -297,9 +297,13 @@ mod tests {
                 k.ts,
             )
             .expect("step");
-            let mut valve =
-                SpoolValve::new(SpoolValveParams::default(), SimulationOptions::default())
-                    .expect("plant");
+            // As the evaluation and the pipeline's SIL run: closed-loop
+            // options.
+            let mut valve = SpoolValve::new(
+                SpoolValveParams::default(),
+                SimulationOptions::default().closed_loop(),
+            )
+            .expect("plant");
             run_on_valve(&mut valve, &mut block, &reference, &k, plant).expect("runs")
         };
         let max_deviation = |a: &[f64], b: &[f64]| {
