@@ -125,8 +125,8 @@ fn the_dryer_runs_end_to_end_on_its_own_model() {
     }
     assert!(plan.duration <= 500.0 * config.simulation.ts + plan.step_time + 1e-9);
     assert_eq!(evaluation.perturbed.len(), 2);
-    assert!(run.code.sil.plant.contains("identified model"));
-    assert!(run.code.sil.bit_identical);
+    assert!(run.verification.sil.plant.contains("identified model"));
+    assert!(run.verification.sil.bit_identical);
     assert!(!run.antiwindup.verdict.judges_the_paper());
 }
 

@@ -64,14 +64,16 @@ pub(super) fn generate(
             &file.antiwindup.evaluation.plant,
             &mut bar,
         )?;
-        Ok((design, code))
+        let verification =
+            pipeline::verify_code(&config, &file.antiwindup.discrete, &code, &mut bar)?;
+        Ok((design, code, verification))
     });
     bar.finish();
-    let (design, code) = outcome?;
+    let (design, code, verification) = outcome?;
     if !global.quiet && !global.json {
         print_design_check(&design);
     }
-    plc_gate(&config, &code, &design).map_err(|reason| {
+    plc_gate(&config, &verification, &design).map_err(|reason| {
         Failure::Failed(anyhow::anyhow!(
             "{reason}; {} is left as it was",
             dir.display()
@@ -85,8 +87,8 @@ pub(super) fn generate(
             "{}",
             json!({
                 "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-                "verification_passed": code.verification.passed(),
-                "software_in_the_loop_bit_identical": code.sil.bit_identical,
+                "verification_passed": verification.equivalence.passed(),
+                "software_in_the_loop_bit_identical": verification.sil.bit_identical,
                 "design_check_passed": design.passed,
                 "design_check": design.summary,
             })

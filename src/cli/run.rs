@@ -82,7 +82,7 @@ pub(super) fn run(global: Global, config_path: Option<&Path>) -> Result<(), Fail
     .map_err(failed)?;
     let report = muplc::report::file_set(&report_dir, &config.hash(), report_files);
     let plc = plc_set(&plc_dir, &config, &run.code, &run.antiwindup.discrete)?;
-    let plc_verdict = plc_gate(&config, &run.code, &run.design);
+    let plc_verdict = plc_gate(&config, &run.verification, &run.design);
     let committed = commit_run(claim, report, plc, plc_verdict);
     let written = committed.as_ref().map_or_else(|_| Vec::new(), Clone::clone);
     // Wall-clock times go to stdout only: reports stay byte-identical.
@@ -104,8 +104,8 @@ pub(super) fn run(global: Global, config_path: Option<&Path>) -> Result<(), Fail
                 "anti_windup": run.antiwindup.reduced.choice,
                 "paper_claims_hold": run.antiwindup.verdict.paper_claims_hold(),
                 "verdict": run.antiwindup.verdict.statement(),
-                "verification_passed": run.code.verification.passed(),
-                "software_in_the_loop_bit_identical": run.code.sil.bit_identical,
+                "verification_passed": run.verification.equivalence.passed(),
+                "software_in_the_loop_bit_identical": run.verification.sil.bit_identical,
                 "design_check_passed": run.design.passed,
                 "design_check": run.design.summary,
                 "plc_files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
@@ -257,13 +257,13 @@ pub(super) fn run(global: Global, config_path: Option<&Path>) -> Result<(), Fail
         println!(
             "code: {} multiplications per call; interpreter vs reference {} over {} calls; software in the loop {}",
             run.code.generated.cost.multiplies,
-            if run.code.verification.bit_identical {
+            if run.verification.equivalence.bit_identical {
                 "bit-identical"
             } else {
                 "within tolerance"
             },
-            run.code.verification.samples,
-            if run.code.sil.bit_identical {
+            run.verification.equivalence.samples,
+            if run.verification.sil.bit_identical {
                 "bit-identical"
             } else {
                 "differs"
@@ -282,15 +282,15 @@ pub(super) fn run(global: Global, config_path: Option<&Path>) -> Result<(), Fail
 }
 
 /// The gate for the PLC files: the generated code matches its reference
-/// (generate_code already fails a block that does not) and the controller
+/// (verify_code already fails a block that does not) and the controller
 /// passes its design check, unless `[design_check] ship_failing_design`
 /// ships it with the warning line in its header.
 pub(super) fn plc_gate(
     config: &Config,
-    code: &pipeline::Code,
+    verification: &pipeline::CodeVerification,
     design: &muplc::design_check::DesignCheckReport,
 ) -> Result<(), String> {
-    if !(code.verification.passed() && code.sil.bit_identical) {
+    if !verification.passed() {
         return Err("the generated code did not pass its verification".to_string());
     }
     if design.passed || config.design_check.ship_failing_design {

@@ -33,7 +33,7 @@ pub(super) fn verify(
     if !global.quiet && !global.json {
         println!("{provenance}");
     }
-    let (report, sil) =
+    let verification =
         match pipeline::verify_source(&source, &st_file.display().to_string(), &file) {
             Ok(result) => result,
             Err(e) => {
@@ -43,7 +43,8 @@ pub(super) fn verify(
                 ));
             }
         };
-    let passed = report.passed() && sil.bit_identical;
+    let passed = verification.passed();
+    let (report, sil) = (&verification.equivalence, &verification.sil);
     if global.json {
         println!(
             "{}",

@@ -483,8 +483,8 @@ pub fn summarize(config: &Config, run: &Run) -> RunReport {
             order: run.antiwindup.discrete.order(),
             cost: run.code.generated.cost,
             realizations: run.antiwindup.realizations.clone(),
-            verification: run.code.verification.clone(),
-            software_in_the_loop: run.code.sil.clone(),
+            verification: run.verification.equivalence.clone(),
+            software_in_the_loop: run.verification.sil.clone(),
             prefilter: config
                 .codegen
                 .prefilter

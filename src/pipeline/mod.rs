@@ -3,8 +3,13 @@
 //!
 //! ```text
 //! ExperimentData ─identify→ Identification ─synthesize→ Synthesis
-//!   ─anti_windup→ AntiWindup ─generate_code→ Code (with verification)
+//!   ─anti_windup→ AntiWindup ─design_check→ DesignCheckReport
+//!   ─generate_code→ Code ─verify_code→ CodeVerification
 //! ```
+//!
+//! The last stage, in [`verification`], runs what code generation wrote:
+//! the interpreter against the Rust reference step by step, and both in
+//! closed loop with the plant (software in the loop).
 //!
 //! [`run`] chains them; each stage can also be called on its own, which is
 //! what the per-stage subcommands do.
@@ -23,12 +28,15 @@ use crate::design_check::{DesignCheckInput, DesignCheckReport, check_design};
 use crate::error::Error;
 use crate::ident::{self, IdentifiedModel, UncertainModel};
 use crate::lti::StateSpace;
-use crate::plant::{self, ClosedLoopLog, SpoolValve};
+use crate::plant;
 use crate::robustness;
 use crate::synth::{
     self, AssumptionReport, DkIteration, DkResult, GeneralizedPlant, ReducedController,
 };
-use crate::verify::{self, VerifyReport, VerifyScenario};
+
+mod verification;
+
+pub use verification::{CodeVerification, SilReport, software_in_the_loop, verify_code, verify_source};
 
 /// Where the identification data came from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -602,32 +610,10 @@ pub fn anti_windup(
     })
 }
 
-/// The software-in-the-loop comparison: the interpreted block and the Rust
-/// reference of the same code, each closing the loop around the same
-/// plant (the embedded valve or the identified model, as the closed-loop
-/// tests) on the same step.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SilReport {
-    /// The plant of both loops.
-    #[serde(default)]
-    pub plant: String,
-    /// The step (mm on the valve; the output's units on the model).
-    pub step_mm: f64,
-    pub samples: usize,
-    /// u and y of both loops have the same bits at every sample.
-    pub bit_identical: bool,
-    /// Largest |y_interpreted − y_reference| (mm).
-    pub max_output_deviation: f64,
-    /// Largest |u_interpreted − u_reference|.
-    pub max_control_deviation: f64,
-}
-
-/// The generated code and its verification.
+/// The generated code, with what its verification needs to know.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Code {
     pub generated: GeneratedCode,
-    pub verification: VerifyReport,
-    pub sil: SilReport,
     /// The actuator side the code drives (for the controller file).
     pub plant_interface: PlantInterface,
     /// The plant of the software-in-the-loop run (written into the
@@ -637,8 +623,7 @@ pub struct Code {
 
 /// Renders the discrete controller as ST and PLCopen XML, driving the
 /// valve through `plant` (the dead-band compensation it was designed
-/// with), and verifies the ST with the embedded interpreter: step by step
-/// against the Rust reference, and in closed loop with the nonlinear plant.
+/// with). [`verify_code`] is the stage that checks what it wrote.
 pub fn generate_code(
     config: &Config,
     controller: &DiscreteController,
@@ -664,163 +649,11 @@ pub fn generate_code(
         });
     let generated =
         codegen::generate_with_units(controller, plant, &config.codegen, &meta, units.as_ref())?;
-    progress.stage("verification: interpreter against the reference");
-    let scenario = VerifyScenario {
-        samples: config.verification.samples,
-        seed: config.verification.seed,
-    };
-    let verification = verify::verify_named(
-        &generated.st_source,
-        &generated.st_file_name,
-        controller,
-        plant,
-        &config.codegen,
-        &scenario,
-    )?;
-    progress.stage("verification: software in the loop");
-    let sil = software_in_the_loop(
-        config,
-        controller,
-        plant,
-        &generated.st_source,
-        &generated.st_file_name,
-        test_plant,
-    )?;
-    if !sil.bit_identical {
-        let unit = output_unit(config, test_plant);
-        return Err(Error::Verification(format!(
-            "the interpreted block and the Rust reference diverge in closed loop: \
-             max |Δy| = {:e}{}, max |Δu| = {:e}",
-            sil.max_output_deviation,
-            crate::dataset::unit_suffix(&unit),
-            sil.max_control_deviation
-        )));
-    }
     Ok(Code {
         generated,
-        verification,
-        sil,
         plant_interface: *plant,
         test_plant: test_plant.clone(),
     })
-}
-
-/// Runs the interpreted FB and its Rust reference around `test_plant`: the
-/// raw embedded valve (`plant::SpoolValve`, no compensation in the plant
-/// model) by [`verify::run_on_valve`], each block driving it with
-/// its `u_valve`, so the run covers the deployed code's own dead-band
-/// compensation, on the `[verification]` step; or the identified model on
-/// the largest step of its test plan, behind the inverse of the block's
-/// plant interface (the model takes the controller's deviation u).
-/// `source_name` names the ST source in diagnostics.
-pub fn software_in_the_loop(
-    config: &Config,
-    controller: &DiscreteController,
-    plant: &PlantInterface,
-    st_source: &str,
-    source_name: &str,
-    test_plant: &TestPlant,
-) -> Result<SilReport, Error> {
-    let options = &config.codegen;
-    let ts = config.simulation.ts;
-    let (step, step_time, duration) = match test_plant {
-        TestPlant::EmbeddedValve => (
-            config.verification.sil_step_mm,
-            verify::SIL_STEP_TIME,
-            config.verification.sil_duration,
-        ),
-        TestPlant::IdentifiedModel { plan, .. } => {
-            (plan.random_amplitude, plan.step_time, plan.duration)
-        }
-    };
-    let reference = plant::step_reference(step, step_time, duration, ts)?;
-    let program = crate::st::Program::compile(st_source).map_err(|diagnostics| {
-        Error::Verification(crate::st::diagnostics::render_list(
-            &diagnostics,
-            st_source,
-            source_name,
-            crate::st::diagnostics::MAX_LISTED,
-        ))
-    })?;
-    let mut interpreted =
-        verify::InterpretedLoopController::new(&program, st_source, options)?.named(source_name);
-    let ir = codegen::ir::ControllerIr::build(controller, plant, options)?;
-    let interface = *plant;
-    let run = |block: &mut dyn plant::Controller| -> Result<ClosedLoopLog, Error> {
-        let mut valve;
-        let mut model;
-        let actuated: &mut dyn plant::Plant = match test_plant {
-            TestPlant::EmbeddedValve => {
-                valve = SpoolValve::new(config.plant.clone(), config.simulation.closed_loop())?;
-                &mut valve
-            }
-            TestPlant::IdentifiedModel { g, .. } => {
-                model = ModelBehindInterface {
-                    model: antiwindup::ModelPlant::new(g)?,
-                    interface,
-                };
-                &mut model
-            }
-        };
-        Ok(verify::run_on_valve(
-            actuated, block, &reference, controller, &interface,
-        )?)
-    };
-    let interpreted_log = run(&mut interpreted)?;
-    if let Some(error) = interpreted.error() {
-        return Err(Error::Verification(format!(
-            "the interpreter stopped in closed loop: {error}"
-        )));
-    }
-    let reference_log = match options.element_type {
-        codegen::ElementType::Real => run(&mut verify::ReferenceLoopController::<f32>::new(&ir)?)?,
-        codegen::ElementType::Lreal => run(&mut verify::ReferenceLoopController::<f64>::new(&ir)?)?,
-    };
-    let deviation = |a: &[f64], b: &[f64]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-    };
-    let same_bits = |a: &[f64], b: &[f64]| {
-        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-    };
-    Ok(SilReport {
-        plant: test_plant.label().to_string(),
-        step_mm: step,
-        samples: reference.len(),
-        bit_identical: same_bits(&interpreted_log.u, &reference_log.u)
-            && same_bits(&interpreted_log.y, &reference_log.y),
-        max_output_deviation: deviation(&interpreted_log.y, &reference_log.y),
-        max_control_deviation: deviation(&interpreted_log.u, &reference_log.u),
-    })
-}
-
-/// The identified model as the plant a block drives: the block's u_valve
-/// (valve side, absolute) mapped back to the model's input, the
-/// controller's deviation comp⁻¹(u_valve) − u₀.
-struct ModelBehindInterface {
-    model: antiwindup::ModelPlant,
-    interface: PlantInterface,
-}
-
-impl plant::Plant for ModelBehindInterface {
-    fn reset(&mut self) {
-        self.model.reset();
-    }
-
-    fn advance(&mut self, u_applied: f64) -> Result<(), plant::PlantError> {
-        let u = self.interface.compensation.invert(u_applied) - self.interface.operating_point.u;
-        self.model.advance(u)
-    }
-
-    fn measure(&mut self) -> f64 {
-        self.model.measure()
-    }
-
-    fn sample_time(&self) -> f64 {
-        self.model.sample_time()
-    }
 }
 
 /// The plant side of the generated block: the compensation the data were
@@ -848,6 +681,7 @@ pub struct Run {
     /// The shipped discrete controller checked on G and the W_M set.
     pub design: DesignCheckReport,
     pub code: Code,
+    pub verification: CodeVerification,
 }
 
 /// The unit of the output y in the closed-loop tests on `test_plant`:
@@ -894,6 +728,7 @@ pub fn run(
         &antiwindup.evaluation.plant,
         progress,
     )?;
+    let verification = verify_code(config, &antiwindup.discrete, &code, progress)?;
     Ok(Run {
         data,
         identification,
@@ -901,6 +736,7 @@ pub fn run(
         antiwindup,
         design,
         code,
+        verification,
     })
 }
 
@@ -1034,38 +870,6 @@ impl ControllerFile {
         }
         Ok(())
     }
-}
-
-/// The checks of [`generate_code`] on an existing ST file: step by step
-/// against the reference of the controller it claims to implement, and in
-/// closed loop with the embedded plant.
-pub fn verify_source(
-    st_source: &str,
-    source_name: &str,
-    file: &ControllerFile,
-) -> Result<(VerifyReport, SilReport), Error> {
-    let config = &file.config;
-    let scenario = VerifyScenario {
-        samples: config.verification.samples,
-        seed: config.verification.seed,
-    };
-    let report = verify::verify_named(
-        st_source,
-        source_name,
-        &file.controller,
-        &file.plant_interface,
-        &config.codegen,
-        &scenario,
-    )?;
-    let sil = software_in_the_loop(
-        config,
-        &file.controller,
-        &file.plant_interface,
-        st_source,
-        source_name,
-        &file.test_plant,
-    )?;
-    Ok((report, sil))
 }
 
 /// The campaign input for a finished run: the plain and the anti-windup
