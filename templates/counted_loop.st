@@ -1,7 +1,7 @@
 {#-
   A counted FOR loop of the loop form, or its only pass as straight-line code.
 
-  `l` is a `CountedLoop` (src/codegen/templates.rs); the body, written once
+  `l` is a `CountedLoop` (src/codegen/templates/statements.rs); the body, written once
   by the caller, names its index `l.at(k)`: `p + 1` inside the loop, the
   number itself in straight-line code.
 

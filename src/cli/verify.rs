@@ -33,16 +33,16 @@ pub(super) fn verify(
     if !global.quiet && !global.json {
         println!("{provenance}");
     }
-    let verification =
-        match pipeline::verify_source(&source, &st_file.display().to_string(), &file) {
-            Ok(result) => result,
-            Err(e) => {
-                return Err(Failure::Failed(
-                    anyhow::Error::from(e)
-                        .context(format!("{}: verification failed", st_file.display())),
-                ));
-            }
-        };
+    let verification = match pipeline::verify_source(&source, &st_file.display().to_string(), &file)
+    {
+        Ok(result) => result,
+        Err(e) => {
+            return Err(Failure::Failed(
+                anyhow::Error::from(e)
+                    .context(format!("{}: verification failed", st_file.display())),
+            ));
+        }
+    };
     let passed = verification.passed();
     let (report, sil) = (&verification.equivalence, &verification.sil);
     if global.json {

@@ -36,7 +36,9 @@ use crate::synth::{
 
 mod verification;
 
-pub use verification::{CodeVerification, SilReport, software_in_the_loop, verify_code, verify_source};
+pub use verification::{
+    CodeVerification, SilReport, software_in_the_loop, verify_code, verify_source,
+};
 
 /// Where the identification data came from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -259,4 +259,3 @@ impl plant::Plant for ModelBehindInterface {
         self.model.sample_time()
     }
 }
-
