@@ -330,6 +330,17 @@ impl<T: RunnerArithmetic> ControllerRunner<T> {
         self.pending = false;
     }
 
+    /// Sets the state to `x` (in the controller's order, as long as the
+    /// order) with no update pending: the next call outputs C·x + D·e and
+    /// updates from there on, as after a reset to `x`.
+    pub fn restart_from(&mut self, x: &[T]) {
+        for (state, &value) in self.x.iter_mut().zip(x) {
+            *state = value;
+        }
+        self.e_previous = T::ZERO;
+        self.pending = false;
+    }
+
     /// One call with the error `e[k]` and `u_sat[k−1]`; returns `u[k]`.
     pub fn step_error(&mut self, e: T, u_sat_previous: T) -> T {
         if self.pending {
@@ -361,6 +372,12 @@ impl<T: RunnerArithmetic> ControllerRunner<T> {
     /// The state `x[k]` after the last call.
     pub fn states(&self) -> &[T] {
         &self.x
+    }
+
+    /// An update is pending: the last call was not a restart (the next
+    /// call updates the state before its output).
+    pub fn pending(&self) -> bool {
+        self.pending
     }
 }
 

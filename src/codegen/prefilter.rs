@@ -422,6 +422,7 @@ mod tests {
         let ir = ControllerIr::build(&k, &PlantInterface::default(), &o).expect("valid");
         let mut reference = ReferenceController::<f64>::new(&ir).expect("LREAL");
         let mut ideal = IdealController::new(&k, o.reset, &PlantInterface::default())
+            .expect("valid")
             .with_prefilter(ir.prefilter().map(|p| p.design));
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut r = 0.0;
@@ -440,7 +441,9 @@ mod tests {
             let b = ideal.step(&inputs);
             // The reference's u without a prefilter already agrees to
             // this bound (reference.rs); the filter adds a few eps of |r|.
-            let scale = 1.0 + ideal.states().amax() * k.c.amax() * 8.0 + 4.0;
+            let scale = 1.0
+                + ideal.states().iter().fold(0.0, |m: f64, v| m.max(v.abs())) * k.c.amax() * 8.0
+                + 4.0;
             assert!(
                 (a.u - b.u).abs() <= 4.0 * 200.0 * f64::EPSILON * 10.0 * scale,
                 "step {step}: {} vs {}",

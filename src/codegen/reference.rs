@@ -36,7 +36,7 @@ use super::ir::{Coefficient, ControllerIr, Operand, Sum};
 use super::options::{ElementType, ResetMode};
 use super::prefilter::{DiscretePrefilter, IdealPrefilter};
 use crate::actuator::{CompensationArithmetic, CompensationConstants, DeadbandCompensation};
-use crate::antiwindup::DiscreteController;
+use crate::antiwindup::{ControllerRunner, DiscreteController, DiscreteControllerError};
 
 mod sealed {
     pub trait Sealed {}
@@ -372,32 +372,35 @@ impl<T: Element> ReferenceController<T> {
 
 /// The controller's equations in f64, in the controller's own state order,
 /// with the same calling convention, reset and enable behaviour as the
-/// block, computed with nalgebra's products (not the IR's order).
+/// block: the equations are those the closed-loop tests run
+/// ([`ControllerRunner`] in f64, not the IR's order), the block's reset,
+/// enable, compensation and prefilter around them.
 #[derive(Debug, Clone)]
 pub struct IdealController {
     controller: DiscreteController,
+    runner: ControllerRunner<f64>,
     reset: ResetMode,
     compensation: DeadbandCompensation,
     /// u₀ (0 without an operating point).
     u_offset: f64,
     prefilter: Option<IdealPrefilter>,
-    x: DVector<f64>,
-    e_prev: f64,
-    pending: bool,
 }
 
 impl IdealController {
-    pub fn new(controller: &DiscreteController, reset: ResetMode, plant: &PlantInterface) -> Self {
-        IdealController {
+    /// The error is the controller's own check ([`DiscreteController::validate`]).
+    pub fn new(
+        controller: &DiscreteController,
+        reset: ResetMode,
+        plant: &PlantInterface,
+    ) -> Result<Self, DiscreteControllerError> {
+        Ok(IdealController {
             controller: controller.clone(),
+            runner: ControllerRunner::new(controller)?,
             reset,
             compensation: plant.compensation,
             u_offset: plant.operating_point.u,
             prefilter: None,
-            x: DVector::zeros(controller.order()),
-            e_prev: 0.0,
-            pending: false,
-        }
+        })
     }
 
     /// The same block with the reference prefilter `filter` (none when
@@ -409,7 +412,7 @@ impl IdealController {
 
     fn reset_states(&mut self, e: f64, u_sat: f64) {
         let k = &self.controller;
-        self.x = match self.reset {
+        let x = match self.reset {
             ResetMode::Zero => DVector::zeros(k.order()),
             // Minimum-norm solution of C x = u_sat − D e.
             ResetMode::Bumpless => {
@@ -418,11 +421,12 @@ impl IdealController {
                 ct * ((u_sat - k.d * e) / c_norm_squared)
             }
         };
+        self.runner.restart_from(x.as_slice());
     }
 
     /// One call.
     pub fn step(&mut self, inputs: &BlockInputs<f64>) -> BlockOutputs<f64> {
-        let start = inputs.reset || !self.pending || !inputs.enable;
+        let start = inputs.reset || !self.runner.pending() || !inputs.enable;
         let reference = match &mut self.prefilter {
             Some(filter) => filter.step(inputs.r, start),
             None => inputs.r,
@@ -432,16 +436,10 @@ impl IdealController {
         let u = if inputs.enable {
             if inputs.reset {
                 self.reset_states(e, u_sat);
-            } else if self.pending {
-                let k = &self.controller;
-                self.x = &k.a * &self.x + &k.b_error * self.e_prev + &k.b_saturated * u_sat;
             }
-            self.e_prev = e;
-            self.pending = true;
-            (&self.controller.c * &self.x)[0] + self.controller.d * e
+            self.runner.step_error(e, u_sat)
         } else {
             self.reset_states(e, u_sat);
-            self.pending = false;
             0.0
         };
         let u_limited = u.clamp(self.controller.u_min, self.controller.u_max);
@@ -453,8 +451,8 @@ impl IdealController {
     }
 
     /// The states in the controller's order.
-    pub fn states(&self) -> &DVector<f64> {
-        &self.x
+    pub fn states(&self) -> &[f64] {
+        self.runner.states()
     }
 }
 
@@ -489,6 +487,10 @@ mod tests {
     /// at most 1/(1 − d) < 1.3 outside the ramp and w/(d + (1 − d)w) < 1
     /// inside: the same bound holds with a few more roundings; u_valve is
     /// comp(u_limited) with slope ≤ (d + (1 − d)w)/w < 10.
+    fn largest_magnitude(x: &[f64]) -> f64 {
+        x.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+
     fn check_against_ideal(k: &DiscreteController, reset: ResetMode, plant: &PlantInterface) {
         let options = CodegenOptions {
             element_type: ElementType::Lreal,
@@ -497,14 +499,14 @@ mod tests {
         };
         let ir = ControllerIr::build(k, plant, &options).expect("valid");
         let mut reference = ReferenceController::<f64>::new(&ir).expect("LREAL");
-        let mut ideal = IdealController::new(k, reset, plant);
+        let mut ideal = IdealController::new(k, reset, plant).expect("valid");
         let mut rng = ChaCha8Rng::seed_from_u64(17);
         let n = k.order() as f64;
         for step in 0..3000 {
             let input = inputs(&mut rng, step);
             let a = reference.step(&input);
             let b = ideal.step(&input);
-            let scale = 1.0 + ideal.states().amax() * k.c.amax() * n;
+            let scale = 1.0 + largest_magnitude(ideal.states()) * k.c.amax() * n;
             let tolerance = 4.0 * 200.0 * f64::EPSILON * (n + 2.0) * scale;
             assert!(
                 (a.u - b.u).abs() <= tolerance,
@@ -520,7 +522,11 @@ mod tests {
             );
             for (i, &p) in ir.permutation.iter().enumerate() {
                 let xs = ideal.states()[p];
-                let tol = 4.0 * 200.0 * f64::EPSILON * (n + 2.0) * (1.0 + ideal.states().amax());
+                let tol = 4.0
+                    * 200.0
+                    * f64::EPSILON
+                    * (n + 2.0)
+                    * (1.0 + largest_magnitude(ideal.states()));
                 assert!(
                     (reference.states()[i] - xs).abs() <= tol,
                     "step {step} x[{i}]"

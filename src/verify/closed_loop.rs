@@ -9,7 +9,7 @@ use super::equivalence::{BlockUnderTest, InterpretedBlock, Observed};
 use crate::antiwindup::DiscreteController;
 use crate::codegen::ir::ControllerIr;
 use crate::codegen::reference::{BlockInputs, Element, IdealController, ReferenceController};
-use crate::codegen::{CodegenOptions, PlantInterface, ResetMode};
+use crate::codegen::{CodegenError, CodegenOptions, PlantInterface, ResetMode};
 
 /// The interpreted function block as a [`crate::plant::Controller`], for
 /// software-in-the-loop runs: every call enabled without reset (and
@@ -148,26 +148,28 @@ pub fn run_on_valve(
 /// its u_valve.
 #[derive(Debug, Clone)]
 pub struct IdealLoopController {
-    controller: DiscreteController,
-    reset: ResetMode,
-    plant: PlantInterface,
+    /// The block at power-up, which a reset returns to.
+    fresh: IdealController,
     block: IdealController,
 }
 
 impl IdealLoopController {
-    pub fn new(controller: &DiscreteController, reset: ResetMode, plant: &PlantInterface) -> Self {
-        IdealLoopController {
-            controller: controller.clone(),
-            reset,
-            plant: *plant,
-            block: IdealController::new(controller, reset, plant),
-        }
+    pub fn new(
+        controller: &DiscreteController,
+        reset: ResetMode,
+        plant: &PlantInterface,
+    ) -> Result<Self, VerifyError> {
+        let fresh = IdealController::new(controller, reset, plant).map_err(CodegenError::from)?;
+        Ok(IdealLoopController {
+            block: fresh.clone(),
+            fresh,
+        })
     }
 }
 
 impl crate::plant::Controller for IdealLoopController {
     fn reset(&mut self) {
-        self.block = IdealController::new(&self.controller, self.reset, &self.plant);
+        self.block = self.fresh.clone();
     }
 
     fn step(&mut self, r: f64, y: f64, u_applied_previous: f64) -> f64 {
@@ -212,7 +214,8 @@ mod tests {
         .expect("runs");
         let ideal = run_closed_loop(
             &mut plant(),
-            &mut IdealLoopController::new(&k, options.reset, &PlantInterface::default()),
+            &mut IdealLoopController::new(&k, options.reset, &PlantInterface::default())
+                .expect("valid"),
             &reference,
             k.u_min,
             k.u_max,

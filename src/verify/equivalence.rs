@@ -37,7 +37,7 @@ use crate::codegen::ir::ControllerIr;
 use crate::codegen::reference::{
     BlockInputs, BlockOutputs, Element, IdealController, ReferenceController,
 };
-use crate::codegen::{CodegenOptions, ElementType, Interface, PlantInterface};
+use crate::codegen::{CodegenError, CodegenOptions, ElementType, Interface, PlantInterface};
 
 /// Largest relative deviation accepted for LREAL code.
 pub const LREAL_TOLERANCE: f64 = 1e-12;
@@ -288,9 +288,10 @@ pub fn run_calls_against_reference<T: Element>(
     let mut reference = ReferenceController::<T>::new(ir)?;
     let plant = *ir.plant_interface();
     let prefilter = ir.prefilter().map(|p| p.design);
-    let fresh_ideal =
-        || IdealController::new(controller, ir.reset, &plant).with_prefilter(prefilter);
-    let mut ideal = fresh_ideal();
+    let fresh_ideal = IdealController::new(controller, ir.reset, &plant)
+        .map_err(CodegenError::from)?
+        .with_prefilter(prefilter);
+    let mut ideal = fresh_ideal.clone();
     let round = |v: f64| T::from_f64(v).to_f64();
     let n = ir.order();
     let mut observed = vec![Observed::U, Observed::ULimited, Observed::UValve];
@@ -333,7 +334,7 @@ pub fn run_calls_against_reference<T: Element>(
         let steps = call.method.is_none_or(|m| m == 1);
         let ideal_out = match call.method {
             Some(0) => {
-                ideal = fresh_ideal();
+                ideal = fresh_ideal.clone();
                 None
             }
             _ if steps => Some(ideal.step(&inputs)),
