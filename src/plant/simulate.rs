@@ -22,11 +22,11 @@
 //!
 //! | run | integrator | max \|Δy\| | steps per sample | real time |
 //! |---|---|---|---|---|
-//! | identification experiment | RK4, 5e-5 s | reference | 200 | ≈ 205× |
-//! | identification experiment | Rosenbrock, `tolerance` 1e-6 | 8e-5 mm | ≈ 45 | ≈ 690× |
+//! | identification experiment | RK4, 5e-5 s | reference | 200 | ≈ 225× |
+//! | identification experiment | Rosenbrock, `tolerance` 1e-6 | 8e-5 mm | ≈ 45 | ≈ 730× |
 //! | closed-loop step (PI, 1.5 mm) | Rosenbrock, 1e-6 | 5e-5 mm | 58 | ≈ 490× |
-//! | closed-loop step (PI, 1.5 mm) | Rosenbrock, `closed_loop_tolerance` 1e-5 | 2.4e-4 mm | 30 | ≈ 910× |
-//! | the default block's steps, 0.5…2.5 mm | Rosenbrock, 1e-5 | — | 24–31 | 850–1070× (950× mean) |
+//! | closed-loop step (PI, 1.5 mm) | Rosenbrock, `closed_loop_tolerance` 1e-5 | 2.4e-4 mm | 30 | ≈ 905× |
+//! | the default block's steps, 0.5…2.5 mm | Rosenbrock, 1e-5 | — | 24–31 | 890–1180× (1006× mean) |
 //!
 //! Open-loop records are simulated at the tighter `tolerance` because the
 //! chain downstream of them amplifies differences far below the noise:
