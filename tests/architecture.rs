@@ -806,3 +806,40 @@ fn the_reader_finds_what_is_written_and_only_that() {
         .collect();
     assert_eq!(circles(&edges), expected);
 }
+
+/// Lines a source file may have: the "about 1,200", with a margin
+/// so that a file near the mark is not failed for one more doc line.
+const MAX_SOURCE_LINES: usize = 1_250;
+
+#[test]
+fn no_source_file_is_much_longer_than_1200_lines() {
+    let src = repository().join("src");
+    let mut paths = Vec::new();
+    rust_files(&src, &mut paths);
+    let mut message = String::new();
+    let mut longest = (0, String::new());
+    for path in paths {
+        let relative = path.strip_prefix(&src).expect("below src");
+        // Test files are exempt: a table of cases is read one at a time.
+        let is_test = relative.file_name().is_some_and(|n| n == "tests.rs")
+            || relative.iter().any(|part| part == "tests");
+        if is_test {
+            continue;
+        }
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let lines = text.lines().count();
+        if lines > longest.0 {
+            longest = (lines, relative.display().to_string());
+        }
+        if lines > MAX_SOURCE_LINES {
+            let _ = writeln!(
+                message,
+                "src/{}: {lines} lines (split it by concern)",
+                relative.display()
+            );
+        }
+    }
+    assert!(longest.0 > 500, "the files are read: longest {longest:?}");
+    assert!(message.is_empty(), "{message}");
+}
