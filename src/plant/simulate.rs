@@ -190,7 +190,7 @@ pub enum Integrator {
     /// Classical RK4 in equal substeps no longer than
     /// [`SimulationOptions::substep`] (`[HNW93]` §II.1): the reference,
     /// bounded by the stability of the stiffest mode rather than by
-    /// accuracy (≈ 285–330× real time).
+    /// accuracy (≈ 170–240× real time, module docs).
     Rk4Reference,
     /// The L-stable Rosenbrock method ROS4 of order 4(3) with step-size
     /// control (`[HW96]` §IV.7, [`super::rosenbrock`]), meeting
