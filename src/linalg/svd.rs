@@ -180,7 +180,10 @@ const JACOBI_SWEEPS: usize = 60;
 
 /// The one-sided (Hestenes) Jacobi SVD (\[GVL13\] §8.6.4, \[DV92\]):
 /// plane rotations V applied to the columns of M (of Mᴴ if M is wide) until
-/// every pair is orthogonal to working precision, |a_pᴴa_q| ≤ ε‖a_p‖‖a_q‖;
+/// every pair is orthogonal to working precision, |a_pᴴa_q| ≤
+/// √m·ε‖a_p‖‖a_q‖ for m rows (the threshold of LAPACK's DGESVJ: the
+/// rounding of an m-term inner product; with ε alone graded complex
+/// matrices can rotate forever);
 /// then σ_j = ‖a_j‖, u_j = a_j/σ_j. For a complex pair the phase of a_pᴴa_q
 /// is first taken out of a_q, leaving a real rotation. Slower than the
 /// bidiagonal QR but backward stable on every input, graded ones included.
@@ -200,6 +203,7 @@ fn one_sided_jacobi<T: ComplexField<RealField = f64>>(
     let mut a = m.clone();
     let mut v = DMatrix::<T>::identity(n, n);
     let mut converged = false;
+    let orthogonal = (rows as f64).sqrt() * f64::EPSILON;
     for _ in 0..JACOBI_SWEEPS {
         let mut rotated = false;
         for p in 0..n {
@@ -208,7 +212,19 @@ fn one_sided_jacobi<T: ComplexField<RealField = f64>>(
                 let beta = a.column(q).norm_squared();
                 let gamma = a.column(p).dotc(&a.column(q));
                 let magnitude = gamma.clone().modulus();
-                if magnitude <= f64::EPSILON * (alpha * beta).sqrt() || magnitude == 0.0 {
+                // The norms' product, not √(αβ): for a graded matrix αβ
+                // underflows to 0 (columns of 1e-160 and below) while the
+                // pair is still to be tested, and the test could then
+                // never pass. A column whose squared norm underflows to a
+                // subnormal or zero (‖a‖ < 1.5e-154, far below ε‖M‖ for
+                // any M this crate decomposes), whose products then carry
+                // no relative precision, is a zero column: nothing to
+                // rotate.
+                if alpha < f64::MIN_POSITIVE
+                    || beta < f64::MIN_POSITIVE
+                    || magnitude <= orthogonal * (alpha.sqrt() * beta.sqrt())
+                    || magnitude == 0.0
+                {
                     continue;
                 }
                 rotated = true;
@@ -463,6 +479,39 @@ mod tests {
                 .zip(checked.singular_values.iter())
             {
                 assert!((a - b).abs() <= 1e-12 * sz.singular_values[0]);
+            }
+        }
+    }
+
+    /// Graded columns (each 1e-2 … 1e-6 times the one before, down to
+    /// 1e-174), real and complex, tall and square: the one-sided Jacobi
+    /// converges with a backward error at rounding level. Before its
+    /// orthogonality test used the columns' norms, treated columns whose
+    /// squared norm underflows as zero and took LAPACK DGESVJ's √m·ε, 20 of
+    /// these 200 matrices (complex 30×30 ones) ran out of sweeps.
+    #[test]
+    fn one_sided_jacobi_converges_on_graded_matrices() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut normal = || rng.sample::<f64, _>(StandardNormal);
+        for (rows, cols) in [(20, 8), (60, 10), (200, 6), (1000, 4), (30, 30)] {
+            for trial in 0..20 {
+                let grade = 2 * (trial % 4);
+                let scale: Vec<f64> = (0..cols).map(|j| 10f64.powi(-grade * j as i32)).collect();
+                let m = DMatrix::from_fn(rows, cols, |_, j| normal() * scale[j]);
+                let z = DMatrix::from_fn(rows, cols, |i, j| {
+                    Complex64::new(m[(i, j)], normal() * scale[j])
+                });
+                let tolerance = 64.0 * rows as f64 * f64::EPSILON;
+                let s = one_sided_jacobi(&m)
+                    .unwrap_or_else(|e| panic!("real {rows}×{cols}, grade {grade}: {e}"));
+                assert!(defect(&m, &s.u, &s.singular_values, &s.v_t) <= tolerance);
+                let sz = one_sided_jacobi(&z)
+                    .unwrap_or_else(|e| panic!("complex {rows}×{cols}, grade {grade}: {e}"));
+                assert!(defect(&z, &sz.u, &sz.singular_values, &sz.v_t) <= tolerance);
+                // The largest singular value is the first column's scale
+                // (√rows times it, to a few per cent for these sizes).
+                let first = sz.singular_values[0] / (rows as f64 * 2.0).sqrt();
+                assert!((0.5..2.0).contains(&first), "σ₁/√(2·rows) = {first}");
             }
         }
     }
