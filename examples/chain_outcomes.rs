@@ -2,9 +2,9 @@
 //! 20 and 30 Hz against identification seeds 1–5, every other key at its
 //! default; then the default experiment simulated at integrator tolerances
 //! near the default 1e-6 (one pair a bit apart, the others 5 % and 10 %
-//! off), which move the records by far less than the sensor noise (< 1e-5
-//! mm against 5e-3 mm) and so show how much of the shipped design those last
-//! digits decide. Prints one row
+//! off), which move the records by far less than the sensor noise (at most
+//! 5e-5 mm, the one-bit pair 2e-12 mm, against 5e-3 mm) and so show how
+//! much of the shipped design those last digits decide. Prints one row
 //! per run: success with peak μ, reduced order, the design check's verdict
 //! and the nonlinear overshoots at 0.5 and 2.5 mm, or the stage and
 //! message at which the run stopped.
