@@ -38,7 +38,7 @@
 //! The map is static and memoryless: the controller, identified and
 //! synthesized for "valve ∘ comp", is the linear part; this module knows no
 //! hydraulics and no PLC. Code generation renders the same map in ST and
-//! its f32 reference ([`DeadbandCompensation::apply_f32`]) computes it
+//! its f32 reference ([`CompensationConstants::apply`] in f32) computes it
 //! operation by operation as the generated code does.
 //!
 //! # References

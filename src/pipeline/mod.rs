@@ -7,7 +7,7 @@
 //!   ─generate_code→ Code ─verify_code→ CodeVerification
 //! ```
 //!
-//! The last stage, in [`verification`], runs what code generation wrote:
+//! The last stage, in `pipeline/verification.rs`, runs what code generation wrote:
 //! the interpreter against the Rust reference step by step, and both in
 //! closed loop with the plant (software in the loop).
 //!

@@ -193,7 +193,7 @@ pub enum Integrator {
     /// accuracy (≈ 170–240× real time, module docs).
     Rk4Reference,
     /// The L-stable Rosenbrock method ROS4 of order 4(3) with step-size
-    /// control (`[HW96]` §IV.7, [`super::rosenbrock`]), meeting
+    /// control (`[HW96]` §IV.7, `plant/rosenbrock.rs`), meeting
     /// [`SimulationOptions::tolerance`] on every step; the exact Jacobian
     /// comes from the model. Its steps follow accuracy, not the stiff modes.
     Rosenbrock,

@@ -64,7 +64,7 @@
 //!    two real roots). The errors reported are those of the final W.
 //! 6. **Envelope** (only [`fit_minimum_phase_envelope`]): the constrained
 //!    problem above over the same factored W by a log-barrier method with
-//!    Newton steps on the exact Hessian ([`envelope`]), from each refined
+//!    Newton steps on the exact Hessian (`envelope.rs`), from each refined
 //!    candidate of step 5 and from the best one with a resonant section
 //!    where it falls furthest below the data; the paths are compared
 //!    after a few centerings and the best two followed to the end.
@@ -85,14 +85,14 @@
 //! - this file: the problems (options, results, errors, input checks, the
 //!   samples in the variables of the fit) and the drivers that chain the
 //!   steps;
-//! - [`model`]: the model, the factored W = K Π(s + a)·Π(s² + b s + c)
+//! - `model.rs`: the model, the factored W = K Π(s + a)·Π(s² + b s + c)
 //!   over log-parameters: its log magnitude with gradient and curvature,
 //!   its parameter bounds, its roots and polynomials;
-//! - [`vector_fitting`]: the start, steps 1–4 (poles and zeros of |W|² by
+//! - `vector_fitting.rs`: the start, steps 1–4 (poles and zeros of |W|² by
 //!   relaxed vector fitting in λ = ω², spectral factorization);
-//! - [`refine`]: the least-squares solver, step 5 (Levenberg–Marquardt on
+//! - `refine.rs`: the least-squares solver, step 5 (Levenberg–Marquardt on
 //!   the log-magnitude criterion);
-//! - [`envelope`]: the envelope solver and its search, step 6 (log-barrier
+//! - `envelope.rs`: the envelope solver and its search, step 6 (log-barrier
 //!   method; the resonant start).
 //!
 //! # References
@@ -318,7 +318,7 @@ pub fn fit_minimum_phase_magnitude(
 ///
 /// This is the criterion an upper-envelope fit is judged by (any fit times
 /// its exact cover scale has such an excess), solved for directly by the
-/// log-barrier method of [`envelope`] from several starts, the best kept
+/// log-barrier method of `envelope.rs` from several starts, the best kept
 /// (step 6 of the module doc): each least-squares candidate of
 /// [`fit_minimum_phase_magnitude`] (steps 1–5), and the best of them with
 /// a resonant section where it falls furthest below the data (a narrow
