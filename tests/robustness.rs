@@ -236,23 +236,28 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
         ..PlantInterface::default()
     };
     let ir = ControllerIr::build(&k, &interface, &CodegenOptions::default()).expect("ir");
-    for &amplitude in &options.step_amplitudes_mm {
-        // A closed-loop run: at the closed-loop tolerance, as the campaign.
-        let mut valve = SpoolValve::new(
+    // A closed-loop run: at the closed-loop tolerance, as the campaign.
+    let nominal_valve = || {
+        SpoolValve::new(
             SpoolValveParams::default(),
             SimulationOptions::default().closed_loop(),
         )
-        .unwrap();
-        let reference =
-            step_reference(amplitude, options.step_time, options.duration, 0.01).unwrap();
-        let log = run_closed_loop(
-            &mut valve,
+        .unwrap()
+    };
+    let nominal_run = |reference: &[f64]| {
+        run_closed_loop(
+            &mut nominal_valve(),
             &mut ReferenceLoopController::<f32>::new(&ir).unwrap(),
-            &reference,
+            reference,
             compensation.apply(k.u_min),
             compensation.apply(k.u_max),
         )
-        .unwrap();
+        .unwrap()
+    };
+    for &amplitude in &options.step_amplitudes_mm {
+        let reference =
+            step_reference(amplitude, options.step_time, options.duration, 0.01).unwrap();
+        let log = nominal_run(&reference);
         // The campaign's settling band: 2 % of the step, widened to
         // limits.min_settling_band_mm for small steps.
         let band = (options.limits.min_settling_band_mm / amplitude).max(0.02);
@@ -300,20 +305,7 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
             t.seed,
         )
         .unwrap();
-        // A closed-loop run: at the closed-loop tolerance, as the campaign.
-        let mut valve = SpoolValve::new(
-            SpoolValveParams::default(),
-            SimulationOptions::default().closed_loop(),
-        )
-        .unwrap();
-        let log = run_closed_loop(
-            &mut valve,
-            &mut ReferenceLoopController::<f32>::new(&ir).unwrap(),
-            &reference,
-            compensation.apply(k.u_min),
-            compensation.apply(k.u_max),
-        )
-        .unwrap();
+        let log = nominal_run(&reference);
         let n = log.r.len() as f64;
         let rms = (log
             .r
@@ -330,11 +322,7 @@ fn a_zero_spread_reproduces_the_nominal_run_exactly() {
     // disturbance sample, assembled here by advancing it sample by sample.
     let d = &options.supply_disturbance;
     let reference = step_reference(d.setpoint_mm, d.step_time, d.duration, 0.01).unwrap();
-    let mut valve = SpoolValve::new(
-        SpoolValveParams::default(),
-        SimulationOptions::default().closed_loop(),
-    )
-    .unwrap();
+    let mut valve = nominal_valve();
     let mut block = ReferenceLoopController::<f32>::new(&ir).unwrap();
     let (u_min, u_max) = (compensation.apply(k.u_min), compensation.apply(k.u_max));
     let at = (d.disturbance_time / 0.01).round() as usize;

@@ -42,23 +42,15 @@ pub fn verify_code(
     progress: &mut dyn Progress,
 ) -> Result<CodeVerification, Error> {
     let generated = &code.generated;
-    progress.stage("verification: interpreter against the reference");
-    let equivalence = equivalence(
+    let verification = both_checks(
         config,
         controller,
         &code.plant_interface,
-        &generated.st_source,
-        &generated.st_file_name,
-    )?;
-    progress.stage("verification: software in the loop");
-    let sil = software_in_the_loop(
-        config,
-        controller,
-        &code.plant_interface,
-        &generated.st_source,
-        &generated.st_file_name,
+        (&generated.st_source, &generated.st_file_name),
         &code.test_plant,
+        progress,
     )?;
+    let sil = &verification.sil;
     if !sil.bit_identical {
         let unit = output_unit(config, &code.test_plant);
         return Err(Error::Verification(format!(
@@ -69,7 +61,7 @@ pub fn verify_code(
             sil.max_control_deviation
         )));
     }
-    Ok(CodeVerification { equivalence, sil })
+    Ok(verification)
 }
 
 /// The checks of [`verify_code`] on an existing ST file, `file` the
@@ -80,21 +72,36 @@ pub fn verify_source(
     source_name: &str,
     file: &super::ControllerFile,
 ) -> Result<CodeVerification, Error> {
-    let config = &file.config;
-    let equivalence = equivalence(
-        config,
+    both_checks(
+        &file.config,
         &file.controller,
         &file.plant_interface,
-        st_source,
-        source_name,
-    )?;
+        (st_source, source_name),
+        &file.test_plant,
+        &mut super::Silent,
+    )
+}
+
+/// The equivalence check and the software-in-the-loop run of the ST
+/// `(source, name)` that renders `controller`.
+fn both_checks(
+    config: &Config,
+    controller: &DiscreteController,
+    plant: &PlantInterface,
+    (st_source, source_name): (&str, &str),
+    test_plant: &TestPlant,
+    progress: &mut dyn Progress,
+) -> Result<CodeVerification, Error> {
+    progress.stage("verification: interpreter against the reference");
+    let equivalence = equivalence(config, controller, plant, st_source, source_name)?;
+    progress.stage("verification: software in the loop");
     let sil = software_in_the_loop(
         config,
-        &file.controller,
-        &file.plant_interface,
+        controller,
+        plant,
         st_source,
         source_name,
-        &file.test_plant,
+        test_plant,
     )?;
     Ok(CodeVerification { equivalence, sil })
 }
